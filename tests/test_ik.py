@@ -18,7 +18,7 @@ from mmh_drake.motion.columns import PositionColumns
 from mmh_drake.planning.hand_path import plan_box_path
 from mmh_drake.simulation.simulate import simulate_task
 from mmh_drake.tasks.loader import load_task
-from mmh_drake.tasks.schema import DondersSurface
+from mmh_drake.tasks.schema import DondersSurface, ShoulderLawForm
 from mmh_drake.tasks.variants import vary_task
 
 from helpers.independent_checks import IndependentCheck, check_motion
@@ -79,7 +79,7 @@ def _upper_arm_rotation_vectors(task, q_columns):
 def test_donders_surface_holds_at_every_frame():
     base = load_task("default")
     coef = DondersSurface(a=0.0, b=0.1, c=-0.2, d=0.05, e=0.3, f=0.0)
-    task = vary_task(base, listing_law={"donders": coef})
+    task = vary_task(base, listing_law={"form": ShoulderLawForm.DONDERS, "donders": coef})
     r = simulate_task(task, frames=15)
     rv = _upper_arm_rotation_vectors(task, r.q_columns)
     rx, ry, rz = rv[..., 0], rv[..., 1], rv[..., 2]
@@ -92,9 +92,24 @@ def test_donders_surface_holds_at_every_frame():
     assert np.abs(r.q_columns[:, rot]).max() > 0.01
 
 
+def test_default_shoulder_law_is_listings_plane():
+    """The packaged default is Listing's plane: no torsion of either upper arm about the
+    hanging arm's long axis, at every frame of a twist (where flexion and abduction
+    combine), from a separate plant's rotation vectors. The former default (rotation
+    joint held at 0) leaves a torsion of degrees there: the plane is not trivially met."""
+    task = load_task("twist_fast_10lb")
+    assert task.listing_law.form is ShoulderLawForm.LISTING_PLANE
+    r = simulate_task(task, frames=15)
+    torsion = _upper_arm_rotation_vectors(task, r.q_columns)[..., 0]
+    assert np.abs(torsion).max() < 1e-5
+    old = simulate_task(vary_task(task, listing_law={"form": ShoulderLawForm.LINEAR}), frames=15)
+    assert np.degrees(np.abs(_upper_arm_rotation_vectors(task, old.q_columns)[..., 0]).max()) > 3.0
+
+
 def test_linear_listing_law_with_slope_and_intercept():
     base = load_task("default")
-    law = {"dependent": "shoulder_rotation", "independent": "shoulder_abduction", "slope": 0.5, "intercept_deg": 5.0}
+    law = {"form": ShoulderLawForm.LINEAR, "dependent": "shoulder_rotation", "independent": "shoulder_abduction",
+           "slope": 0.5, "intercept_deg": 5.0}
     r = simulate_task(vary_task(base, listing_law=law), frames=12)
     for s in "rl":
         dep = r.q_columns[:, CSV_POSITION_COLUMNS.index(f"shoulder_{s}_rotation")]

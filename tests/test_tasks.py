@@ -155,8 +155,11 @@ BAD = {
                          "end_box_position_m", "ends where it starts"),
     "platform below the floor": (r"^size_m = \[0.6, 1.0, 0.762\]$", "size_m = [0.6, 1.0, 1.5]",
                                  "workstation.platform.size_m", "below the floor"),
-    "listing law on one angle": (r'^independent = "shoulder_flexion"$', 'independent = "shoulder_rotation"',
+    "listing law on one angle": (r'^form = "listing-plane"$', 'form = "linear"\nindependent = "shoulder_rotation"',
                                  "listing_law.independent", "must differ"),
+    "slope of another law": (r'^form = "listing-plane"$', 'form = "listing-plane"\nslope = 0.5',
+                             "listing_law.slope", "linear law"),
+    "unknown shoulder law": (r'^form = "listing-plane"$', 'form = "listing"', "listing_law.form", "unknown"),
 }
 
 

@@ -13,6 +13,7 @@ from mmh_drake.tasks.loader import load_task
 from mmh_drake.trajopt.dynamics import TORQUE_JOINTS
 from mmh_drake.trajopt.parametrization import COORDINATE_NAMES, RestSplineBasis, SagittalCoordinates
 from mmh_drake.trajopt.problem import SagittalLiftProblem, TrajoptOptions
+from mmh_drake.trajopt.solve import ROW_TOL
 from mmh_drake.body.anthropometry import Sex, Subject
 from mmh_drake.trajopt.strength import STRENGTH_TABLE, Verification, joint_strengths, strength_row
 
@@ -413,8 +414,9 @@ def test_free_stance_solves_with_the_feet_where_the_optimizer_put_them(solved_fr
     for joint, ratio in result.peak_torque_ratio.items():
         assert ratio <= 1.0, joint
     p = sim.motion.load.p_WLoad
-    np.testing.assert_allclose(p[0], task.start_box_position_m, atol=1e-6)
-    np.testing.assert_allclose(p[-1], task.end_box_position_m, atol=1e-6)
+    tol = ROW_TOL["grip_r"]  # the knot rows' acceptance (SNOPT's feasibility is scaled, not in m)
+    np.testing.assert_allclose(p[0], task.start_box_position_m, atol=tol)
+    np.testing.assert_allclose(p[-1], task.end_box_position_m, atol=tol)
     assert max(r.hand_error_m for r in sim.reports) < 1e-6
     sc = SagittalLiftProblem(task, TrajoptOptions(knots=4, control_points=8)).scene  # the motion's plant order
     plant, ctx = sc.plant, sc.plant_context

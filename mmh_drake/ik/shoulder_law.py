@@ -1,13 +1,14 @@
 """Listing's law at the shoulders: a constraint builder for any program, and its residuals.
 
-Two forms (dissertation section 3.1.2.4 and eq. 2.1; parameters in the task's
+Three forms (dissertation section 3.1.2.4 and eq. 2.1; parameters in the task's
 ``[listing_law]`` section, :class:`mmh_drake.tasks.schema.ListingLaw`):
 
+* **Listing's plane** (the default): the Donders surface below with all coefficients
+  zero, r_x = 0: no torsion about the hanging arm's long axis.
 * **Linear law** (the original's eq. 3.7): ``dependent = slope * independent + intercept``
   between two of one shoulder's joint angles (rad), e.g. axial rotation against flexion.
-  A linear equality on q, one per shoulder. Default: rotation = 0 * flexion + 0, i.e. no
-  upper-arm torsion away from the hanging reference.
-* **Donders surface** (optional, replaces the linear law): the rotation vector
+  A linear equality on q, one per shoulder.
+* **Donders surface**: the rotation vector
   r = angle * unit axis (rad) of the upper arm relative to the trunk, measured from the
   arm hanging (all shoulder angles zero), satisfies
   ``r_x = a + b r_y + c r_z + d r_y^2 + e r_y r_z + f r_z^2``.
@@ -107,8 +108,8 @@ def add_listing_constraints(prog, q, index: dict[str, int], law) -> dict[str, ob
         return bindings
     for side in SIDES:
         names = [f"shoulder_{side}_{a}" for a in ("flexion", "abduction", "rotation")]
-        if law.donders is not None:
-            d = law.donders
+        if law.surface is not None:
+            d = law.surface
             func = DondersConstraintFunction(side, (d.a, d.b, d.c, d.d, d.e, d.f))
             b = prog.AddConstraint(func, [0.0], [0.0], [q[index[n]] for n in names],
                                    description=f"donders_{side}")
@@ -131,8 +132,8 @@ def listing_residuals(q_by_name: dict[str, float], law) -> dict[str, float]:
         return out
     for side in SIDES:
         angles = [q_by_name[f"shoulder_{side}_{a}"] for a in ("flexion", "abduction", "rotation")]
-        if law.donders is not None:
-            d = law.donders
+        if law.surface is not None:
+            d = law.surface
             out[f"donders_{side}"] = donders_residual((d.a, d.b, d.c, d.d, d.e, d.f),
                                                       upper_arm_rotation_vector(side, *angles))
         else:

@@ -22,9 +22,10 @@ from .schema import (BALANCE_MARGIN_RANGE_M, BOX_SIZE_RANGE_M, CLEARANCE_RANGE_M
                      DURATION_RANGE_S, FRAMES_RANGE, HANDLE_OUTSIDE_BOX_M, KINDS, LB_TO_KG, LOAD_MASS_RANGE_KG,
                      NIOSH_FREQUENCY_RANGE_LIFTS_PER_MIN, POSITION_RANGE_M, SHOULDER_ANGLES, SOLVERS,
                      TASK_LIFTING_CONDITIONS, TWIST_RANGE_DEG, Coupling, DondersSurface, LiftingConditions,
-                     LiftingDuration, ListingLaw, Load, Method, Platform, SolverOptions, Task, Technique, Vec3,
-                     Workstation)
+                     LiftingDuration, ListingLaw, Load, Method, Platform, ShoulderLawForm, SolverOptions, Task,
+                     Technique, Vec3, Workstation)
 from .validation import check_layout
+from .walk import WALK_DISTANCE_RANGE_M, WALK_SPEED_RANGE_M_PER_S, WALKING_KINDS, Walk
 
 #: The packaged task files (``mmh_drake/data/tasks``); :func:`load_task` takes their names.
 TASKS_DIR = tasks_dir()
@@ -191,6 +192,18 @@ def _parse_workstation(sec: _Section | None) -> Workstation:
 def _parse_listing(sec: _Section | None) -> ListingLaw:
     if sec is None:
         return ListingLaw()
+    linear_keys = [k for k in ("slope", "intercept_deg") if k in sec.data]
+    if "form" in sec.data:
+        form = ShoulderLawForm(sec.string("form", [f.value for f in ShoulderLawForm]))
+    else:  # inferred from what is given: a surface, a line, or neither (Listing's plane)
+        form = (ShoulderLawForm.DONDERS if "donders" in sec.data else
+                ShoulderLawForm.LINEAR if linear_keys else ShoulderLawForm.LISTING_PLANE)
+    if form is not ShoulderLawForm.LINEAR and linear_keys:
+        raise TaskFileError(sec.name(linear_keys[0]), f"is a parameter of the linear law, not of {form.value}",
+                            "slope and intercept_deg only with form = \"linear\"")
+    if form is not ShoulderLawForm.DONDERS and "donders" in sec.data:
+        raise TaskFileError(sec.name("donders"), f"is the surface of the donders law, not of {form.value}",
+                            "[listing_law.donders] only with form = \"donders\"")
     dep = sec.string("dependent", SHOULDER_ANGLES, default="shoulder_rotation")
     ind = sec.string("independent", SHOULDER_ANGLES, default="shoulder_flexion")
     if dep == ind:
@@ -199,13 +212,13 @@ def _parse_listing(sec: _Section | None) -> ListingLaw:
     law = dict(slope=sec.number("slope", -5.0, 5.0, default=0.0),
                intercept_deg=sec.number("intercept_deg", -90.0, 90.0, "deg", default=0.0),
                enabled=sec.boolean("enabled", default=True))
-    dsec = sec.section("donders", required=False)
+    dsec = sec.section("donders", required=form is ShoulderLawForm.DONDERS)
     sec.finish()
     donders = None
     if dsec is not None:
         donders = DondersSurface(*(dsec.number(k, -10.0, 10.0, default=0.0) for k in "abcdef"))
         dsec.finish()
-    return ListingLaw(dep, ind, donders=donders, **law)
+    return ListingLaw(dep, ind, donders=donders, form=form, **law)
 
 
 def _parse_solver(sec: _Section | None) -> SolverOptions:
@@ -239,6 +252,23 @@ def _parse_niosh(sec: _Section | None) -> LiftingConditions:
     return out
 
 
+def _parse_walk(sec: _Section | None, kind: str) -> Walk | None:
+    """``[walk]``: required for the kinds that walk (step, carry), refused for the others."""
+    if kind not in WALKING_KINDS:
+        if sec is not None:
+            raise TaskFileError("walk", f"a {kind} task does not walk", f"[walk] only for kind {' or '.join(WALKING_KINDS)}")
+        return None
+    if sec is None:
+        raise TaskFileError("walk", f"a {kind} task needs a [walk] section",
+                            "[walk] with distance_m (and optionally speed_m_per_s, lead_foot)")
+    d = Walk(0.0)
+    out = Walk(sec.number("distance_m", *WALK_DISTANCE_RANGE_M, "m"),
+               sec.number("speed_m_per_s", *WALK_SPEED_RANGE_M_PER_S, "m/s", default=d.speed_m_per_s),
+               sec.string("lead_foot", ["r", "l"], d.lead_foot))
+    sec.finish()
+    return out
+
+
 def parse_task(data: dict, subject_override: Subject | int | str | None = None, source: str = "") -> Task:
     """Build and validate a :class:`Task` from a TOML-like dict (see :func:`load_task`)."""
     top = _Section(data, "")
@@ -247,9 +277,9 @@ def parse_task(data: dict, subject_override: Subject | int | str | None = None, 
         raise TaskFileError("name", "must not be empty", "a non-empty string")
     kind = top.string("kind", KINDS)
     twist = top.number("twist_deg", *TWIST_RANGE_DEG, "deg", default=0.0)
-    if (kind == "lift") != (twist == 0.0):
+    if (kind == "twist") == (twist == 0.0):
         raise TaskFileError("twist_deg", f"{twist:g} deg does not fit kind {kind!r}",
-                            "0 for a lift; non-zero, -90 to 90 deg, for a twist")
+                            "0 for a lift, step or carry; non-zero, -90 to 90 deg, for a twist")
     fields = dict(
         name=name, kind=kind, twist_deg=twist,
         description=top.string("description", default=""),
@@ -267,7 +297,8 @@ def parse_task(data: dict, subject_override: Subject | int | str | None = None, 
                 workstation=_parse_workstation(top.section("workstation", required=False)),
                 listing_law=_parse_listing(top.section("listing_law", required=False)),
                 solver=_parse_solver(top.section("solver", required=False)),
-                niosh=_parse_niosh(top.section("niosh", required=False)), source=source, **fields)
+                niosh=_parse_niosh(top.section("niosh", required=False)),
+                walk=_parse_walk(top.section("walk", required=False), kind), source=source, **fields)
     top.finish()
     check_layout(task)
     return task

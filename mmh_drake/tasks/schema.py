@@ -25,10 +25,12 @@ import numpy as np
 from ..body.anthropometry import Subject, Table
 from ..choices import Choice
 from ..errors import check_range
+from .walk import WALKING_KINDS, Walk
 
-KINDS = ("lift", "twist")
-#: Original normalisation of the trial time (dissertation, section 4.1.1).
-DEFAULT_FRAMES = {"lift": 50, "twist": 100}
+KINDS = ("lift", "twist") + WALKING_KINDS
+#: Original normalisation of the trial time (dissertation, section 4.1.1); 100 for the
+#: lift with a step (and a carry) as for the twist.
+DEFAULT_FRAMES = {"lift": 50, "twist": 100, "step": 100, "carry": 100}
 FRAMES_RANGE = (10, 2000)
 DURATION_RANGE_S = (0.2, 20.0)
 TWIST_RANGE_DEG = (-90.0, 90.0)
@@ -130,16 +132,28 @@ class DondersSurface:
     f: float = 0.0
 
 
+class ShoulderLawForm(Choice, field="listing_law.form", noun="shoulder law"):
+    """Which law ties each shoulder's axial rotation to its other two angles."""
+
+    LISTING_PLANE = "listing-plane"  # no torsion: the rotation vector lies in Listing's plane
+    LINEAR = "linear"  # the original's eq. 3.7 as implemented: dependent = slope * independent + intercept
+    DONDERS = "donders"  # the quadratic Donders surface of :class:`DondersSurface`
+
+
 @dataclass(frozen=True)
 class ListingLaw:
-    """The original's linear shoulder law (dissertation eq. 3.7): ``dependent = slope *
-    independent + intercept`` for both shoulders (angles in rad, intercept given in deg).
+    """The shoulder law of both arms (task section ``[listing_law]``).
 
-    Default: shoulder axial rotation = 0 * shoulder flexion + 0, i.e. no upper-arm torsion
-    away from the hanging reference -- Listing's law in its plain form (rotation vectors
-    confined to a plane through the reference orientation, Tweed & Vilis 1990). The
-    dissertation fitted slope and intercept but reports no values, so zero is the only
-    defensible default. ``donders`` optionally replaces it with the quadratic surface.
+    Default, ``LISTING_PLANE``: Listing's law as the original states it (dissertation
+    section 2.1.1.2 and eq. 3.7's text: rotation vectors that describe arm positions
+    relative to a reference position are confined to a plane, Tweed & Vilis 1990): the
+    upper arm's rotation vector relative to the hanging arm has no component about the
+    hanging arm's long axis, i.e. the Donders surface with all coefficients zero. The
+    earlier default, ``rotation = 0 * flexion + 0``, is not that plane: flexion combined
+    with abduction then carries a torsion off the plane (13.6 degrees on
+    ``twist_fast_10lb``). ``LINEAR``: ``dependent = slope * independent + intercept``
+    (angles in rad, intercept given in deg; the dissertation fitted slope and intercept but
+    reports no values). ``DONDERS``: the surface ``donders``.
     """
 
     dependent: str = "shoulder_rotation"
@@ -148,10 +162,19 @@ class ListingLaw:
     intercept_deg: float = 0.0
     enabled: bool = True
     donders: DondersSurface | None = None
+    form: ShoulderLawForm = ShoulderLawForm.LISTING_PLANE
 
     @property
     def intercept_rad(self) -> float:
         return math.radians(self.intercept_deg)
+
+    @property
+    def surface(self) -> DondersSurface | None:
+        """The Donders surface the law imposes (all zeros for Listing's plane), or None for
+        the linear law."""
+        if self.form is ShoulderLawForm.LINEAR:
+            return None
+        return self.donders if self.form is ShoulderLawForm.DONDERS else DondersSurface()
 
 
 class Method(Choice, field="solver.method", noun="method"):
@@ -254,6 +277,15 @@ class Task:
     niosh: LiftingConditions = TASK_LIFTING_CONDITIONS
     description: str = ""
     source: str = ""
+    #: The walk between lift and set-down of a step or carry task (None for lift and twist).
+    #: Then ``duration_s`` is the time of the two handling phases together (lift to the
+    #: carrying hold, and set-down from it); the walk takes the gait plan's time.
+    walk: Walk | None = None
+
+    @property
+    def walks(self) -> bool:
+        """Whether the task walks (kind step or carry)."""
+        return self.kind in WALKING_KINDS
 
     @property
     def default_frames(self) -> int:

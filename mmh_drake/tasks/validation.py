@@ -27,9 +27,12 @@ def check_layout(task: Task) -> None:
         raise TaskFileError("end_box_position_m", "the box ends where it starts",
                             f"at least {MIN_TRAVEL_M:g} m from start_box_position_m")
     reach = reach_model(task.subject, task.table)
+    # A step or carry task sets the box down from where the walk ends, distance_m ahead.
+    walked = 0.0 if task.walk is None else task.walk.distance_m
     for key, p, yaw in ends:
+        stance_x = walked if key == "end_box_position_m" else 0.0
         for side, p_WH in zip(("right", "left"), handle_positions_W(load, p, yaw)):
-            d = reach.distance_m(p_WH)
+            d = reach.distance_m(p_WH - [stance_x, 0.0, 0.0])
             if d > reach.radius_m:
                 raise TaskFileError(key, f"the {side} handle is out of reach of {task.subject.name}: "
                                          f"{d:.2f} m from the hips' squat-to-stand line",

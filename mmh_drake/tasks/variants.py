@@ -18,7 +18,7 @@ import numpy as np
 
 from ..errors import InputError, TaskFileError
 from .loader import parse_task, with_location
-from .schema import Task
+from .schema import ShoulderLawForm, Task
 
 TASK_FIELDS = tuple(f.name for f in dataclasses.fields(Task))
 
@@ -58,7 +58,12 @@ def task_to_data(task: Task) -> dict:
     workstation: dict = {"floor_height_m": ws.floor_height_m}
     if ws.platform is not None:
         workstation["platform"] = _fields(ws.platform)
-    listing = {k: v for k, v in _fields(law).items() if k != "donders"}
+    # The form and the parameters it uses; another form's parameters only when they were
+    # changed from their defaults, so that the parser refuses the mix (a variant giving a
+    # slope to a Listing's-plane task must say form="linear", never lose the slope).
+    listing = {"form": law.form, "dependent": law.dependent, "independent": law.independent, "enabled": law.enabled}
+    if law.form is ShoulderLawForm.LINEAR or law.slope != 0.0 or law.intercept_deg != 0.0:
+        listing.update(slope=law.slope, intercept_deg=law.intercept_deg)
     if law.donders is not None:
         listing["donders"] = _fields(law.donders)
     data = {
@@ -70,6 +75,7 @@ def task_to_data(task: Task) -> dict:
                  "p_BoxHandleR": load.p_BoxHandleR, "p_BoxHandleL": load.p_BoxHandleL},
         "workstation": workstation, "listing_law": listing, "solver": _fields(solver),
         "niosh": _fields(task.niosh),
+        **({} if task.walk is None else {"walk": _fields(task.walk)}),
     }
     return _plain(data)
 

@@ -44,6 +44,7 @@ from scipy.interpolate import BSpline
 
 from ..body.joints import CSV_POSITION_COLUMNS, SIDES
 from ..errors import InputError
+from ..tasks.schema import ShoulderLawForm
 
 SPLINE_DEGREE = 3
 
@@ -223,13 +224,19 @@ class SagittalCoordinates:
 
     @classmethod
     def of_shoulder_law(cls, law, pelvis: FootAnchoredPelvis, arms: GripWidthAbduction) -> "SagittalCoordinates":
-        """The map with the task's ``ListingLaw`` (linear law of rotation on flexion only;
-        a Donders surface or another pair of angles is not supported yet)."""
-        if law.enabled and (law.donders is not None or law.dependent != "shoulder_rotation"
-                            or law.independent != "shoulder_flexion" or law.slope != 0.0):
-            raise InputError("listing_law", "trajopt supports only a constant shoulder rotation (slope 0) so far",
-                             "dependent shoulder_rotation, independent shoulder_flexion, slope 0")
-        expected = law.intercept_rad if law.enabled else 0.0
+        """The map with the task's ``ListingLaw``: the linear law of rotation on flexion
+        with slope 0 (a constant rotation), or Listing's plane approximated by rotation 0.
+        In a sagittal lift the abduction only holds the grip width (a few degrees), and
+        rotation 0 leaves a torsion off Listing's plane of the order of flexion x abduction
+        / 2 (reported per motion: ``listing_torsion_deg`` in the summary). A Donders
+        surface or another pair of angles is not supported."""
+        linear = law.form is ShoulderLawForm.LINEAR
+        if law.enabled and (law.form is ShoulderLawForm.DONDERS or (linear and (
+                law.dependent != "shoulder_rotation" or law.independent != "shoulder_flexion" or law.slope != 0.0))):
+            raise InputError("listing_law", f"{law.form.value} law with slope {law.slope} of {law.dependent} "
+                             f"on {law.independent}",
+                             "trajopt: listing-plane, or linear shoulder_rotation on shoulder_flexion with slope 0")
+        expected = law.intercept_rad if law.enabled and linear else 0.0
         if arms.rotation_rad != expected:
             raise InputError("arms", f"rotation {arms.rotation_rad} rad", f"the law's {expected} rad")
         col = {c: i for i, c in enumerate(CSV_POSITION_COLUMNS)}
@@ -237,7 +244,7 @@ class SagittalCoordinates:
         s0 = np.zeros(len(CSV_POSITION_COLUMNS))
         for j, (_, columns) in enumerate(SAGITTAL_COORDINATES):
             S[[col[c] for c in columns], j] = 1.0
-        if law.enabled:
+        if law.enabled and linear:
             flex = COORDINATE_NAMES.index("shoulder_flexion")
             for s in SIDES:
                 S[col[f"shoulder_{s}_rotation"], flex] = law.slope

@@ -50,7 +50,7 @@ from ..errors import InputError
 from ..ik.constraints import foot_targets
 from ..scene.builder import SceneDescription, build_scene
 from ..scene.support import polygon_halfplanes, support_polygon
-from ..tasks.schema import Task, Technique
+from ..tasks.schema import ShoulderLawForm, Task, Technique
 from .clearance import BoxClearance
 from .dynamics import GROUND_ROWS, TORQUE_JOINTS, SagittalKnotDynamics
 from .parametrization import (COORDINATE_NAMES, SAGITTAL_COORDINATES, FootAnchoredPelvis, GripWidthAbduction,
@@ -142,7 +142,8 @@ class SagittalLiftProblem:
         plant.SetPositions(ctx, ws.q_standing)
         handles = np.array([task.load.p_BoxHandleR, task.load.p_BoxHandleL], float)
         law = task.listing_law
-        arms = GripWidthAbduction.of_plant(plant, ctx, float(handles[0, 1]), law.intercept_rad if law.enabled else 0.0)
+        linear = law.enabled and law.form is ShoulderLawForm.LINEAR
+        arms = GripWidthAbduction.of_plant(plant, ctx, float(handles[0, 1]), law.intercept_rad if linear else 0.0)
         self.coordinates = co = SagittalCoordinates.of_shoulder_law(law, FootAnchoredPelvis.of_plant(plant, ctx), arms)
         polygon = support_polygon(plant, ctx)
         feet = foot_targets(plant, ctx, ("r",))["r"]

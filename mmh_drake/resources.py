@@ -5,6 +5,7 @@ The one place that knows where bundled files live, so a regular ``pip install .`
 
     data/tasks/*.toml        task files, one per name (``list_tasks()``)
     data/tasks/base/*.toml   partial files the tasks ``extends`` (not tasks themselves)
+    data/tasks/experiment_*.toml  experiment files (``mmh-drake batch``), not tasks
     data/subjects.csv        the original experiment's ten subjects
     data/models/*.urdf       committed models (default worker, two-link body)
     data/marker_sets/*       marker sets for measured motion (none shipped yet)
@@ -25,6 +26,8 @@ TASK_SUFFIX = ".toml"
 MODEL_SUFFIX = ".urdf"
 #: Sub-folder of the tasks folder holding partial files (bases), not tasks themselves.
 BASES_FOLDER = "base"
+#: Packaged files named so are experiments (factorial designs over tasks), not tasks.
+EXPERIMENT_PREFIX = "experiment_"
 
 
 def data_dir() -> Path:
@@ -43,8 +46,20 @@ def tasks_dir() -> Path:
 
 def list_tasks() -> list[str]:
     """Names of the packaged tasks (file names without ``.toml``), sorted; the partial
-    files under ``tasks/base/`` are not tasks and are not listed."""
-    return sorted(p.stem for p in tasks_dir().glob(f"*{TASK_SUFFIX}"))
+    files under ``tasks/base/`` and the experiment files are not tasks and are not listed."""
+    return sorted(p.stem for p in tasks_dir().glob(f"*{TASK_SUFFIX}") if not p.stem.startswith(EXPERIMENT_PREFIX))
+
+
+def list_experiments() -> list[str]:
+    """Names of the packaged experiment files (``experiment_original``), sorted."""
+    return sorted(p.stem for p in tasks_dir().glob(f"{EXPERIMENT_PREFIX}*{TASK_SUFFIX}"))
+
+
+def find_experiment(name: str) -> Path | None:
+    """The packaged experiment file called ``name`` (``"experiment_original"``, with or
+    without ``.toml``), or None."""
+    stem = str(name)[:-len(TASK_SUFFIX)] if str(name).endswith(TASK_SUFFIX) else str(name)
+    return tasks_dir() / f"{stem}{TASK_SUFFIX}" if stem in list_experiments() else None
 
 
 def list_task_bases() -> list[str]:
@@ -56,8 +71,8 @@ def find_task(name: str) -> Path | None:
     """The packaged task file called ``name`` (``"default"``, ``"twist_fast_20lb.toml"``,
     or a base such as ``"base/original"``), or None if there is none."""
     rel = PurePosixPath(str(name).replace("\\", "/"))
-    if rel.is_absolute() or ".." in rel.parts or not rel.parts:
-        return None  # only names inside the packaged tasks folder
+    if rel.is_absolute() or ".." in rel.parts or not rel.parts or rel.name.startswith(EXPERIMENT_PREFIX):
+        return None  # only task names inside the packaged tasks folder
     if rel.suffix != TASK_SUFFIX:
         rel = rel.with_name(rel.name + TASK_SUFFIX)
     p = tasks_dir().joinpath(*rel.parts)

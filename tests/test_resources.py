@@ -26,7 +26,8 @@ def test_task_names_with_or_without_suffix_and_nothing_outside_the_folder():
     with pytest.raises(TaskFileError) as info:
         task_path("nope")
     assert info.value.field == "task" and "default" in info.value.allowed
-    assert list_tasks() == sorted(p.stem for p in (PACKAGE / "data" / "tasks").glob("*.toml"))
+    assert list_tasks() == sorted(p.stem for p in (PACKAGE / "data" / "tasks").glob("*.toml")
+                                  if not p.stem.startswith("experiment_"))  # experiments are not tasks
 
 
 def test_subjects_table_is_the_packaged_csv():

@@ -36,6 +36,10 @@ COMMANDS = {
     "validate": ("mmh_drake.cli.validate",
                  "fit a measured lift, simulate the task it defines, compare motion (MSE, MNDP) and L5/S1 loads"),
     "control": ("mmh_drake.cli.control", "two-link body with a Jacobian-transpose PD controller; postural stability"),
+    "batch": ("mmh_drake.cli.batch",
+              "run an experiment file (factors x subjects x replications) on local processes or a dask cluster"),
+    "analyze": ("mmh_drake.cli.analyze",
+                "statistics of a batch (peaks by condition, ANOVA) and coordination (phase angles, PCA) of its trials"),
 }
 
 

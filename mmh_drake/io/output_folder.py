@@ -34,6 +34,12 @@ KNOWN_OUTPUT_FILES = frozenset({
     "frame_positions.csv", "marker_errors.csv", "model.urdf", "marker_set.toml", "comparison.csv",
     "comparison.png", "task.toml", "validation.json", "initial_posture.csv",
     "l5s1_agreement.png",
+    # mmh-drake analyze (mmh_drake.io.analysis_files)
+    "phase_angles.csv", "relative_phase.csv", "pca_correlation.csv", "pca_eigenvalues.csv", "pca_eigenvectors.csv",
+    "phase_planes.png", "relative_phase.png", "peaks_by_condition.csv", "marginal_means.csv", "anova.csv",
+    "pca_by_trial.csv", "relative_phase_by_condition.csv", "relative_phase_by_condition.png",
+    "peaks_by_condition.png", "analysis_summary.json", "prediction_errors.csv", "motion_errors_by_factor.csv",
+    "motion_errors_by_trial.csv",
 })
 #: Sub-folders of ``mmh-drake validate``'s output folder; one holding only known files may be replaced too.
 KNOWN_OUTPUT_SUBFOLDERS = frozenset({"measured", "simulated", "measured_kinetics", "simulated_kinetics"})

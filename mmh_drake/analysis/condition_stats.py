@@ -64,8 +64,8 @@ def prediction_errors(predicted: pd.DataFrame, measured: pd.DataFrame, responses
     """Table 4.4's form over the trials in both tables (rows indexed by ``trial``): per
     response ``n``, predicted and measured ``mean (SD)``, and the mean prediction error
     (predicted - measured) with its SD."""
-    joined = predicted.set_index("trial")[list(responses)].join(
-        measured.set_index("trial")[list(responses)], how="inner", lsuffix="_predicted", rsuffix="_measured")
+    joined = predicted.set_index("trial")[list(responses)].add_suffix("_predicted").join(
+        measured.set_index("trial")[list(responses)].add_suffix("_measured"), how="inner")
     rows = []
     for r in responses:
         p, m = joined[f"{r}_predicted"].to_numpy(float), joined[f"{r}_measured"].to_numpy(float)

@@ -87,7 +87,7 @@ def run_batch(experiment: Experiment, out=None, workers: int | None = None, sche
         with _client(workers, scheduler, len(todo)) as client:
             _run(client, todo, out, progress)
     rows = [read_trial_row(out, t.trial_id) for t in design]
-    table = experiment_table(rows, experiment.factor_names)
+    table = experiment_table(rows, experiment.factors)
     write_results(out, table)
     failed = tuple(table.loc[~table["success"], "trial"])
     return BatchResult(table, len(todo), len(design) - len(todo), failed, time.perf_counter() - t0, out)

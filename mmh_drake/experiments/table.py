@@ -74,13 +74,14 @@ def equation_values(niosh: dict) -> dict:
                                        "lifting_index_origin", "lifting_index_destination")}
 
 
-def experiment_table(rows: list[dict], factor_names) -> pd.DataFrame:
-    """The rows (trial order) as the tidy table, columns in :func:`table_columns` order,
-    factors as ordered categoricals in the order of their first appearance (the file's)."""
-    columns = table_columns(factor_names)
-    table = pd.DataFrame(rows, columns=columns).sort_values("index", kind="stable").reset_index(drop=True)
-    for f in factor_names:
-        table[f] = pd.Categorical(table[f], categories=list(dict.fromkeys(table[f])), ordered=True)
+def experiment_table(rows: list[dict], factors) -> pd.DataFrame:
+    """The rows as the tidy table in trial order, columns in :func:`table_columns` order;
+    ``factors`` (name, levels) pairs: factors become ordered categoricals with the levels in
+    the experiment file's order (whichever levels the rows hold)."""
+    names = [name for name, _ in factors]
+    table = pd.DataFrame(rows, columns=table_columns(names)).sort_values("index", kind="stable").reset_index(drop=True)
+    for name, levels in factors:
+        table[name] = pd.Categorical(table[name], categories=list(levels), ordered=True)
     table["subject"] = table["subject"].astype(str)
     table["success"] = table["success"].astype(bool)
     table["reason"] = table["reason"].fillna("").astype(str)

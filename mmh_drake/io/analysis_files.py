@@ -78,11 +78,11 @@ def write_trial_analysis(c: Coordination, out, title: str, field: str = "--out")
 
 
 def _write_coordination(c: Coordination, folder: Path, title: str) -> None:
-    phase_table(c).to_csv(folder / "phase_angles.csv", index=False, float_format="%.6g")
-    relative_phase_table(c).to_csv(folder / "relative_phase.csv", index=False, float_format="%.6g")
-    c.pca.correlation_table().to_csv(folder / "pca_correlation.csv", float_format="%.6g")
-    c.pca.eigenvalue_table().to_csv(folder / "pca_eigenvalues.csv", index=False, float_format="%.6g")
-    c.pca.eigenvector_table().to_csv(folder / "pca_eigenvectors.csv", float_format="%.6g")
+    phase_table(c).to_csv(folder / "phase_angles.csv", index=False, float_format="%.10g")
+    relative_phase_table(c).to_csv(folder / "relative_phase.csv", index=False, float_format="%.10g")
+    c.pca.correlation_table().to_csv(folder / "pca_correlation.csv", float_format="%.10g")
+    c.pca.eigenvalue_table().to_csv(folder / "pca_eigenvalues.csv", index=False, float_format="%.10g")
+    c.pca.eigenvector_table().to_csv(folder / "pca_eigenvectors.csv", float_format="%.10g")
     plot_phase_planes(c.portrait, folder / "phase_planes.png", title=title)
     plot_relative_phase(c.portrait, folder / "relative_phase.png", title=title)
 
@@ -92,20 +92,20 @@ def write_experiment_analysis(analysis, out, field: str = "--out") -> list[Path]
     out = Path(out)
     a = analysis
     with atomic_output_folder(out, field) as tmp:
-        a.peaks_by_condition.to_csv(tmp / "peaks_by_condition.csv", index=False, float_format="%.6g")
-        a.marginal_means.to_csv(tmp / "marginal_means.csv", index=False, float_format="%.6g")
-        a.anova.to_csv(tmp / "anova.csv", index=False, float_format="%.6g")
-        a.pca_by_trial.to_csv(tmp / "pca_by_trial.csv", index=False, float_format="%.6g")
-        a.pca_eigenvalues.to_csv(tmp / "pca_eigenvalues.csv", index=False, float_format="%.6g")
-        a.pca_correlation.to_csv(tmp / "pca_correlation.csv", float_format="%.6g")
-        a.pca_eigenvectors.to_csv(tmp / "pca_eigenvectors.csv", float_format="%.6g")
-        a.relative_phase.to_csv(tmp / "relative_phase_by_condition.csv", index=False, float_format="%.6g")
+        a.peaks_by_condition.to_csv(tmp / "peaks_by_condition.csv", index=False, float_format="%.10g")
+        a.marginal_means.to_csv(tmp / "marginal_means.csv", index=False, float_format="%.10g")
+        a.anova.to_csv(tmp / "anova.csv", index=False, float_format="%.10g")
+        a.pca_by_trial.to_csv(tmp / "pca_by_trial.csv", index=False, float_format="%.10g")
+        a.pca_eigenvalues.to_csv(tmp / "pca_eigenvalues.csv", index=False, float_format="%.10g")
+        a.pca_correlation.to_csv(tmp / "pca_correlation.csv", float_format="%.10g")
+        a.pca_eigenvectors.to_csv(tmp / "pca_eigenvectors.csv", float_format="%.10g")
+        a.relative_phase.to_csv(tmp / "relative_phase_by_condition.csv", index=False, float_format="%.10g")
         plot_relative_phase_by_condition(a.relative_phase, a.factors, tmp / "relative_phase_by_condition.png")
         plot_peaks_by_condition(a.peaks_by_condition, a.factors, tmp / "peaks_by_condition.png")
         if a.prediction_errors is not None:
-            a.prediction_errors.to_csv(tmp / "prediction_errors.csv", index=False, float_format="%.6g")
-            a.motion_errors_by_factor.to_csv(tmp / "motion_errors_by_factor.csv", index=False, float_format="%.6g")
-            a.motion_errors_by_trial.to_csv(tmp / "motion_errors_by_trial.csv", index=False, float_format="%.6g")
+            a.prediction_errors.to_csv(tmp / "prediction_errors.csv", index=False, float_format="%.10g")
+            a.motion_errors_by_factor.to_csv(tmp / "motion_errors_by_factor.csv", index=False, float_format="%.10g")
+            a.motion_errors_by_trial.to_csv(tmp / "motion_errors_by_trial.csv", index=False, float_format="%.10g")
         (tmp / ANALYSIS_SUMMARY).write_text(json.dumps(a.summary(), indent=2) + "\n")
         names = sorted(p.name for p in tmp.iterdir())
     return [out / n for n in names]

@@ -92,6 +92,20 @@ _EXPORTS = {
     "run_control_experiment": "two_link.experiment", "figure_impulse_cases": "two_link.experiment",
     "impulse_findings": "two_link.experiment",
     "plot_fig_3_7": "plots.control", "plot_impulse_figure": "plots.control",
+    # experiments: batch runs, statistics, coordination
+    "Experiment": "experiments.schema", "ExperimentFileError": "experiments.schema",
+    "load_experiment": "experiments.loader", "list_experiments": "resources", "Trial": "experiments.design",
+    "design_trials": "experiments.design", "run_trial": "experiments.trial", "run_batch": "experiments.runner",
+    "BatchResult": "experiments.runner", "read_results": "io.experiment_files",
+    "analyze_experiment": "experiments.analysis", "ExperimentAnalysis": "experiments.analysis",
+    "write_experiment_analysis": "io.analysis_files", "write_trial_analysis": "io.analysis_files",
+    "read_frame_positions": "io.analysis_files", "anova_type1": "analysis.anova", "anova_tables": "analysis.anova",
+    "format_anova": "analysis.anova", "peaks_by_condition": "analysis.condition_stats",
+    "marginal_means": "analysis.condition_stats", "phase_angle": "analysis.phase", "relative_phase": "analysis.phase",
+    "phase_portrait": "analysis.phase", "PhasePortrait": "analysis.phase", "pca": "analysis.pca",
+    "PcaResult": "analysis.pca", "coordination": "analysis.coordination", "Coordination": "analysis.coordination",
+    "plot_phase_planes": "plots.coordination", "plot_relative_phase": "plots.coordination",
+    "plot_peaks_by_condition": "plots.coordination",
     # notebooks
     "test_mode": "notebook",
 }

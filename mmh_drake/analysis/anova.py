@@ -65,3 +65,16 @@ def anova_tables(table: pd.DataFrame, factors, responses=ANOVA_RESPONSES) -> pd.
 
 def _cells(data: pd.DataFrame, factors) -> int:
     return int(data.groupby(list(factors), observed=True).ngroups) if factors else 1
+
+
+def format_anova(anova) -> str:
+    """The ANOVA tables as text, one block per response (Table 4.5's layout)."""
+    lines = []
+    for response, block in anova.groupby("response", sort=False):
+        lines.append(f"{response:<24}{'DF':>5}{'Type I SS':>14}{'Mean Square':>14}{'F Value':>10}{'Pr > F':>10}")
+        for r in block.itertuples():
+            f = "" if r.term == "error" else f"{r.F:.2f}"
+            p = "" if r.term == "error" else ("<.0001" if r.p < 1e-4 else f"{r.p:.4f}")
+            lines.append(f"  {r.term:<22}{int(r.DF):>5}{r.SS:>14.6g}{r.MS:>14.6g}{f:>10}{p:>10}")
+        lines.append("")
+    return "\n".join(lines)

@@ -6,6 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
+from ..analysis.anova import format_anova
 from ..analysis.coordination import coordination
 from ..errors import InputError
 from ..experiments.analysis import analyze_experiment
@@ -63,16 +64,3 @@ def _title(folder: Path) -> str:
         row = s.get("row") or {}
         return row.get("trial") or f"{s.get('task', folder.name)} ({s.get('subject', '')})"
     return folder.name
-
-
-def format_anova(anova) -> str:
-    """The ANOVA tables as text, one block per response (Table 4.5's layout)."""
-    lines = []
-    for response, block in anova.groupby("response", sort=False):
-        lines.append(f"{response:<24}{'DF':>5}{'Type I SS':>14}{'Mean Square':>14}{'F Value':>10}{'Pr > F':>10}")
-        for r in block.itertuples():
-            f = "" if r.term == "error" else f"{r.F:.2f}"
-            p = "" if r.term == "error" else ("<.0001" if r.p < 1e-4 else f"{r.p:.4f}")
-            lines.append(f"  {r.term:<22}{int(r.DF):>5}{r.SS:>14.6g}{r.MS:>14.6g}{f:>10}{p:>10}")
-        lines.append("")
-    return "\n".join(lines)

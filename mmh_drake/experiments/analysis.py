@@ -59,11 +59,14 @@ class ExperimentAnalysis:
     motion_errors_by_trial: pd.DataFrame | None = None
 
     def main_effects(self) -> list[dict]:
-        """Per response and factor: the marginal mean at each level and the ANOVA p."""
+        """Per response and factor with two or more levels among the successful trials: the
+        marginal mean at each level and the ANOVA p of its main effect."""
         out = []
         for r in ANOVA_RESPONSES:
             for f in self.factors:
                 mm = self.marginal_means[self.marginal_means["factor"] == f]
+                if len(mm) < 2:
+                    continue
                 row = self.anova[(self.anova["response"] == r) & (self.anova["term"] == f)]
                 out.append({"response": r, "factor": f, "means": dict(zip(mm["level"], mm[r].astype(float))),
                             "p": float(row["p"].iloc[0]) if len(row) else None})

@@ -138,7 +138,7 @@ def test_a_dask_cluster_runs_the_same_trials_through_the_same_code(batch, tmp_pa
     exp, out = batch
     experiment = load_experiment(exp)
     subset = design_trials(experiment)[:3]
-    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster:
         result = run_batch(experiment, tmp_path / "cluster", scheduler=cluster.scheduler_address, progress=False,
                            trials=subset)
     assert result.ran == 3 and not result.failed

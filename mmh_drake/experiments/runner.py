@@ -108,7 +108,9 @@ def _client(workers: int | None, scheduler: str | None, trials: int):
             yield client
         return
     n = min(workers or default_workers(), trials)
-    with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+    # ":0": the scheduler's HTTP server (dashboard) on a free port; None still binds 8787 in
+    # distributed 2026.11 and warns when another cluster holds it.
+    with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
                       silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
         yield client
 

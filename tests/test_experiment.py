@@ -1,8 +1,10 @@
 """mmh-drake batch and analyze on a small experiment: the table, resuming, a dask cluster,
 failed trials, bad experiment files, and the statistics of the result."""
 
+import dataclasses
 import json
 import shutil
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -16,6 +18,7 @@ from mmh_drake.experiments.runner import run_batch
 from mmh_drake.experiments.schema import CLIP_SDS
 from mmh_drake.experiments.table import RUN_COLUMNS, table_columns
 from mmh_drake.io.experiment_files import RESULTS_CSV, RESULTS_PARQUET, TRIALS_FOLDER
+from mmh_drake.tasks.variants import vary_task
 
 SMALL = """
 name = "small"
@@ -102,10 +105,16 @@ def test_replication_draws_do_not_depend_on_order():
     assert replication_draw(exp, 1, 3, 1) != a
 
 
-def load_experiment_text(text, tmp=Path("/tmp")):
-    import tempfile
+def load_experiment_text(text):
     with tempfile.TemporaryDirectory() as d:
         return load_experiment(write(Path(d) / "e.toml", text))
+
+
+def test_a_trials_fingerprint_follows_its_task():
+    trial = design_trials(load_experiment_text(SMALL))[0]
+    changed = dataclasses.replace(trial, task=vary_task(trial.task, duration_s=trial.task.duration_s + 0.01))
+    assert changed.fingerprint != trial.fingerprint
+    assert dataclasses.replace(trial, index=99).fingerprint == trial.fingerprint  # the position is not the trial
 
 
 def test_an_interrupted_batch_resumes_and_gives_the_same_table(batch, tmp_path, capsys):
@@ -122,9 +131,12 @@ def test_an_interrupted_batch_resumes_and_gives_the_same_table(batch, tmp_path, 
     (resumed / TRIALS_FOLDER / f".{gone[0]}.partial-abc123" / "joint_angles.csv").write_text("time_s\n0\n")
     (resumed / RESULTS_PARQUET).unlink()
     (resumed / RESULTS_CSV).unlink()
+    # A trial computed from an earlier version of its task (another fingerprint) is stale.
+    stale = resumed / TRIALS_FOLDER / full["trial"][9] / "summary.json"
+    stale.write_text(stale.read_text().replace('"fingerprint": "', '"fingerprint": "old'))
     rc, stdout, err = run(capsys, "batch", exp, "--workers", "1", "--out", resumed, "--no-progress")
     assert rc == 0, err
-    assert "(3 run now, 13 found finished)" in stdout
+    assert "(4 run now, 1 of them changed since the last run, 12 found finished)" in stdout
     again = pd.read_parquet(resumed / RESULTS_PARQUET)
     pd.testing.assert_frame_equal(stable(again), stable(full), check_exact=False, rtol=1e-12)
     assert not list((resumed / TRIALS_FOLDER).glob(".*partial*"))
@@ -189,7 +201,7 @@ def test_bad_batch_arguments_are_one_line_and_exit_2(batch, tmp_path, capsys):
     ]:
         rc, _, err = run(capsys, "batch", *argv, "--out", tmp_path / "x", "--no-progress")
         assert rc == 2 and len(err.strip().splitlines()) == 1 and expected in err, err
-    other = write(tmp_path / "other.toml", SMALL.replace("seed = 5", "seed = 6"))
+    other = write(tmp_path / "other.toml", SMALL.replace('name = "small"', 'name = "other"'))
     rc, _, err = run(capsys, "batch", other, "--out", out, "--no-progress")
     assert rc == 2 and "holds a batch of another experiment" in err
     foreign = tmp_path / "foreign"

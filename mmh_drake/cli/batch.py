@@ -38,7 +38,9 @@ def run(args) -> int:
     result = run_batch(experiment, args.out, workers=args.workers, scheduler=args.scheduler,
                        progress=not args.no_progress, trials=trials, experiment_text=path.read_text())
     table = result.table
-    print(f"batch {experiment.name}: {len(table)} trials ({result.ran} run now, {result.skipped} found finished), "
+    changed = f", {result.changed} of them changed since the last run" if result.changed else ""
+    print(f"batch {experiment.name}: {len(table)} trials ({result.ran} run now{changed}, {result.skipped} found "
+          "finished), "
           f"{int(table['success'].sum())} succeeded, {len(result.failed)} failed; {result.wall_time_s:.1f} s")
     if result.failed:
         reasons = Counter(r.split(" (allowed")[0] for r in table.loc[~table["success"], "reason"])

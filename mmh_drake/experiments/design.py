@@ -9,6 +9,8 @@ file before anything is simulated.
 
 from __future__ import annotations
 
+import dataclasses
+import hashlib
 from dataclasses import dataclass
 
 import numpy as np
@@ -41,6 +43,19 @@ class Trial:
     @property
     def levels(self) -> dict[str, str]:
         return dict(self.condition)
+
+    @property
+    def fingerprint(self) -> str:
+        """SHA-256 of what the trial computes: id, method, frames and the full task (its
+        source path left out). A finished trial whose fingerprint differs (a task file was
+        edited) is run again."""
+        task = dataclasses.replace(self.task, source="")
+        return hashlib.sha256(repr((self.trial_id, self.method.value, self.frames, task)).encode()).hexdigest()
+
+
+def design_key(name: str, trials: list["Trial"]) -> str:
+    """SHA-256 of an experiment's name and trial ids: the identity of a batch folder."""
+    return hashlib.sha256(repr((name, [t.trial_id for t in trials])).encode()).hexdigest()
 
 
 def replication_draw(experiment: Experiment, subject_index: int, condition_index: int,

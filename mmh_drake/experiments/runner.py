@@ -7,7 +7,8 @@ installed, not the output folder: they return each trial's row and file contents
 process writes them). Each worker process keeps its Drake models between trials
 (:mod:`.trial`).
 
-Resumable: trials whose folder is complete in ``out`` are not run again; every finished
+Resumable: trials whose folder is complete in ``out`` (with the trial's current fingerprint:
+a task file edited since makes its trials run again) are not run again; every finished
 trial is written atomically as soon as it arrives, so an interrupted batch loses only the
 trials in flight. The table is built from the trial folders in design order, so a resumed
 batch gives the same table as an uninterrupted one (up to the run's own ``wall_time_s``).
@@ -15,8 +16,6 @@ batch gives the same table as an uninterrupted one (up to the run's own ``wall_t
 
 from __future__ import annotations
 
-import dataclasses
-import hashlib
 import logging
 import os
 import sys
@@ -30,7 +29,7 @@ from tqdm import tqdm
 
 from ..errors import InputError
 from ..io.experiment_files import finished_trials, prepare_batch_folder, read_trial_row, write_results, write_trial
-from .design import Trial, design_trials
+from .design import Trial, design_key, design_trials
 from .schema import Experiment
 from .table import experiment_table
 from .trial import TrialOutcome, failed_outcome, run_trial
@@ -40,25 +39,18 @@ WORKERS_RANGE = (1, 256)
 
 @dataclass(frozen=True)
 class BatchResult:
-    """``table`` every trial of the design (tidy, :mod:`.table`); ``ran`` trials run now,
+    """``table`` every trial of the design (tidy, :mod:`.table`); ``ran`` trials run now (of
+    which ``changed`` had a finished folder of an earlier version of their task),
     ``skipped`` found finished; ``failed`` trial ids of failed trials in the table;
     ``wall_time_s`` of this run; ``out`` the batch folder."""
 
     table: pd.DataFrame
     ran: int
+    changed: int
     skipped: int
     failed: tuple[str, ...]
     wall_time_s: float
     out: Path
-
-
-def fingerprint(trials: list[Trial]) -> str:
-    """SHA-256 over every trial's id, method, frames and full task (its source path left
-    out), so a batch folder is resumed only by the same design on the same task files."""
-    h = hashlib.sha256()
-    for t in trials:
-        h.update(repr((t.trial_id, t.method.value, t.frames, dataclasses.replace(t.task, source=""))).encode())
-    return h.hexdigest()
 
 
 def default_workers() -> int:
@@ -80,9 +72,11 @@ def run_batch(experiment: Experiment, out=None, workers: int | None = None, sche
     t0 = time.perf_counter()
     check_workers(workers, scheduler)
     design = design_trials(experiment) if trials is None else trials
-    out = prepare_batch_folder(experiment.out if out is None else out, experiment_text, fingerprint(design))
+    out = prepare_batch_folder(experiment.out if out is None else out, experiment_text,
+                               design_key(experiment.name, design))
     done = finished_trials(out)
-    todo = [t for t in design if t.trial_id not in done]
+    todo = [t for t in design if done.get(t.trial_id) != t.fingerprint]
+    changed = sum(t.trial_id in done for t in todo)
     if todo:
         with _client(workers, scheduler, len(todo)) as client:
             _run(client, todo, out, progress)
@@ -90,7 +84,7 @@ def run_batch(experiment: Experiment, out=None, workers: int | None = None, sche
     table = experiment_table(rows, experiment.factors)
     write_results(out, table)
     failed = tuple(table.loc[~table["success"], "trial"])
-    return BatchResult(table, len(todo), len(design) - len(todo), failed, time.perf_counter() - t0, out)
+    return BatchResult(table, len(todo), changed, len(design) - len(todo), failed, time.perf_counter() - t0, out)
 
 
 @contextmanager

@@ -78,7 +78,7 @@ def trial_row(trial: Trial) -> dict:
 def failed_outcome(trial: Trial, reason: str) -> TrialOutcome:
     """A failed trial's outcome (e.g. its worker died): the row with the reason, no files but the summary."""
     row = {**trial_row(trial), "reason": _one_line(reason)}
-    return TrialOutcome(row, {TRIAL_SUMMARY: _summary_bytes(row, {})}, {})
+    return TrialOutcome(row, {TRIAL_SUMMARY: _summary_bytes(trial, row, {})}, {})
 
 
 def run_trial(trial: Trial) -> TrialOutcome:
@@ -116,14 +116,15 @@ def run_trial(trial: Trial) -> TrialOutcome:
         where = traceback.extract_tb(e.__traceback__)[-1]
         row["reason"] = _one_line(f"{type(e).__name__}: {e} ({Path(where.filename).name}:{where.lineno})")
     row["wall_time_s"] = time.perf_counter() - t0
-    files[TRIAL_SUMMARY] = _summary_bytes(row, timings, peaks)
+    files[TRIAL_SUMMARY] = _summary_bytes(trial, row, timings, peaks)
     return TrialOutcome(row, files, timings)
 
 
-def _summary_bytes(row: dict, timings: dict, peaks: dict | None = None) -> bytes:
-    """summary.json of a trial: its row, where the time went and the kinetics peaks
-    (:func:`~mmh_drake.analysis.peaks.kinetics_peaks`, as in a simulate folder's summary)."""
-    summary = {"row": row, "timings_s": timings, "peaks": peaks}
+def _summary_bytes(trial: Trial, row: dict, timings: dict, peaks: dict | None = None) -> bytes:
+    """summary.json of a trial: its fingerprint, its row, where the time went and the
+    kinetics peaks (:func:`~mmh_drake.analysis.peaks.kinetics_peaks`, as in a simulate
+    folder's summary)."""
+    summary = {"fingerprint": trial.fingerprint, "row": row, "timings_s": timings, "peaks": peaks}
     return (json.dumps(summary, indent=2, default=_json_number) + "\n").encode()
 
 

@@ -2,7 +2,7 @@
 
 Layout::
 
-    OUT/experiment.json        the experiment (its file's text) and the fingerprint of its trials
+    OUT/experiment.json        the experiment (its file's text) and its design key (name and trial ids)
     OUT/trials/<trial>/        one folder per finished trial, moved into place when complete:
                                summary.json (the table row, the time spent per step), and for a
                                successful trial joint_angles.csv + motion.json + box_path.csv,
@@ -12,8 +12,9 @@ Layout::
 
 A trial folder exists only when complete (:func:`~mmh_drake.io.output_folder.atomic_output_folder`),
 so an interrupted batch leaves finished trials and nothing half-written; a rerun finds them
-and runs only the rest. The folder of another experiment (another fingerprint) is refused,
-so two designs never mix in one table.
+and runs only the rest, and the trials whose task changed since (another fingerprint in
+their summary.json). The folder of another experiment (another name or other trials) is
+refused, so two designs never mix in one table.
 """
 
 from __future__ import annotations
@@ -39,9 +40,9 @@ def is_batch_folder(path) -> bool:
     return (Path(path) / EXPERIMENT_JSON).is_file()
 
 
-def prepare_batch_folder(out, experiment_text: str, fingerprint: str, field: str = "--out") -> Path:
+def prepare_batch_folder(out, experiment_text: str, key: str, field: str = "--out") -> Path:
     """Create ``out`` for a batch, or accept an earlier batch folder of the same experiment
-    (same fingerprint); anything else is refused with one line. Removes the temporary
+    (same design ``key``); anything else is refused with one line. Removes the temporary
     folders an interrupted run may have left (never a finished trial)."""
     out = Path(out)
     allowed = "a new folder, or the folder of an earlier batch of the same experiment"
@@ -54,15 +55,15 @@ def prepare_batch_folder(out, experiment_text: str, fingerprint: str, field: str
         if foreign:
             raise InputError(field, f"{out} holds files mmh-drake batch did not write ({', '.join(foreign[:3])})",
                              allowed)
-        earlier = json.loads((out / EXPERIMENT_JSON).read_text()).get("fingerprint")
-        if earlier != fingerprint:
-            raise InputError(field, f"{out} holds a batch of another experiment (or of changed task files)",
+        earlier = json.loads((out / EXPERIMENT_JSON).read_text()).get("design_key")
+        if earlier != key:
+            raise InputError(field, f"{out} holds a batch of another experiment (another name or other trials)",
                              allowed)
     else:
         check_output_folder(out, field)
         out.mkdir(parents=True, exist_ok=True)
         _write_atomically(out / EXPERIMENT_JSON, json.dumps(
-            {"fingerprint": fingerprint, "experiment_file": experiment_text}, indent=2).encode() + b"\n")
+            {"design_key": key, "experiment_file": experiment_text}, indent=2).encode() + b"\n")
     trials = out / TRIALS_FOLDER
     trials.mkdir(exist_ok=True)
     for stale in trials.glob(f".*{PARTIAL_MARK}*"):
@@ -70,10 +71,13 @@ def prepare_batch_folder(out, experiment_text: str, fingerprint: str, field: str
     return out
 
 
-def finished_trials(out) -> set[str]:
-    """Names of the trials whose folder is complete."""
+def finished_trials(out) -> dict[str, str]:
+    """{trial: fingerprint} of the trials whose folder is complete."""
     trials = Path(out) / TRIALS_FOLDER
-    return {p.name for p in trials.iterdir() if (p / TRIAL_SUMMARY).is_file()} if trials.is_dir() else set()
+    if not trials.is_dir():
+        return {}
+    return {p.name: json.loads((p / TRIAL_SUMMARY).read_text()).get("fingerprint", "")
+            for p in trials.iterdir() if (p / TRIAL_SUMMARY).is_file()}
 
 
 def write_trial(out, trial_id: str, files: dict[str, bytes]) -> Path:

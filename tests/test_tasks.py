@@ -124,7 +124,7 @@ BAD = {
     "duration as text": (r"^duration_s = 1.91$", 'duration_s = "2 s"', "duration_s", "not a number"),
     "too few frames": (r"^duration_s = 1.91$", "duration_s = 1.91\nframes = 3", "frames", "not in range"),
     "fractional frames": (r"^duration_s = 1.91$", "duration_s = 1.91\nframes = 50.5", "frames", "not in range"),
-    "unknown kind": (r'^kind = "lift"$', 'kind = "carry"', "kind", "carry"),
+    "unknown kind": (r'^kind = "lift"$', 'kind = "crawl"', "kind", "crawl"),
     "twist on a lift": (r"^twist_deg = 0.0$", "twist_deg = 30.0", "twist_deg", "does not fit"),
     "twist out of range": (r"^twist_deg = 0.0$", "twist_deg = 120.0", "twist_deg", "out of range"),
     "typo in a key": (r"^clearance_m = 0.05$", "clearence_m = 0.05", "clearence_m", "unknown key"),

@@ -389,14 +389,17 @@ def lift_geometry_from_task(task: Task) -> LiftGeometry:
     "mid-point of the hand grasps"); the midpoint between the inner ankle bones is the ankle
     joints' midpoint, ``heel_behind_ankle_m`` ahead of the heels on the mid-line (y = 0) --
     the feet stay fixed and face +x, so the mid-sagittal plane is W's x-z plane (the manual's
-    "neutral body posture", section 1.3.1.1); V is measured from the workstation floor."""
+    "neutral body posture", section 1.3.1.1); V is measured from the workstation floor. A step
+    or carry task's destination is measured from the ankles where its walk ends."""
     bg = body_geometry(task.subject, task.table)
     floor_z = task.workstation.floor_height_m
     p_WAnkles = np.array([bg.heel_behind_ankle_m, 0.0, floor_z])
     grip_o = _grip_midpoint_W(task, task.start_box_position_m, 0.0)
     grip_d = _grip_midpoint_W(task, task.end_box_position_m, task.twist_deg)
     h_o, a_o = _reach(grip_o, p_WAnkles)
-    h_d, a_d = _reach(grip_d, p_WAnkles)
+    # A step or carry task sets the box down where the walk ends, distance_m further along x.
+    walked = np.array([0.0 if task.walk is None else task.walk.distance_m, 0.0, 0.0])
+    h_d, a_d = _reach(grip_d, p_WAnkles + walked)
     v_o, v_d = grip_o[2] - floor_z, grip_d[2] - floor_z
     if v_o < 0.0 or v_d < 0.0:
         raise InputError("niosh.vertical_m", f"grip midpoint below the floor (V = {min(v_o, v_d):.3f} m)",

@@ -68,6 +68,9 @@ def run(args) -> int:
     if args.initial_posture is not None:
         posture = read_posture(args.initial_posture, partial=args.partial_posture)
     method = Method(args.method) if args.method is not None else task.solver.method
+    if method is Method.TRAJOPT and task.walks:
+        raise InputError("--method", f"trajopt does not handle {task.kind} tasks yet ({task.name})",
+                         "frame-ik for step and carry tasks")
     if method is Method.TRAJOPT:
         result = _trajopt(task, args, posture)
     else:

@@ -64,6 +64,24 @@ def add_foot_constraints(prog, q, plant, plant_context, targets: Mapping[str, Ma
     return out
 
 
+def set_foot_targets(bindings: Mapping[str, object], targets: Mapping[str, Mapping[str, np.ndarray]]) -> None:
+    """Move the feet of :func:`add_foot_constraints` (its ``bindings``) to new ``targets``
+    ({side: {point: p_W}}, m): per frame of a walk, the stance foot where it stands (flat or
+    rolling about its heel or toe) and the swing foot along its planned path."""
+    for side, points in targets.items():
+        for point, mask in FOOT_POINT_MASKS:
+            p = np.asarray(points[point], float)
+            bindings[f"foot_{side}.{point}"].evaluator().set_bounds(np.where(mask, p, -np.inf), np.where(mask, p, np.inf))
+
+
+def add_position_bounds(prog, variables, name: str) -> dict:
+    """A bounding box on ``variables`` (e.g. the pelvis translation), unbounded until its
+    bounds are set (``binding.evaluator().set_bounds``), under ``name``."""
+    n = len(variables)
+    b = prog.AddBoundingBoxConstraint(np.full(n, -np.inf), np.full(n, np.inf), list(variables))
+    return {name: named(name, b)}
+
+
 def add_grip_constraints(prog, q, plant, plant_context, box_frame, p_BoxHandle: Mapping[str, np.ndarray]) -> dict:
     """Grip frame ``grip_<side>`` at the handle point ``p_BoxHandle[side]`` (m, box frame):
     three equalities per hand, bindings ``grip_<side>``."""

@@ -24,6 +24,14 @@ and between every body geometry and the platform (the box-platform distance is f
 the planned path, so it is reported as ``box_platform_m``, not constrained); ``com``/
 ``balance``: the CoM of body + load, horizontally inside the support polygon of the feet
 in contact shrunk by the balance margin.
+
+Walking (step and carry tasks, :mod:`mmh_drake.simulation.walking`) moves things per frame:
+:meth:`FrameIK.set_feet` puts both feet where the walk plan has them (stance foot flat or
+rolling about its fixed heel or toe, swing foot on its path), :meth:`FrameIK.set_pelvis_position`
+holds the pelvis on the gait plan's path (``pelvis_path``), and :meth:`FrameIK.set_support`
+applies the static balance constraint only while both feet stand still (lift, set-down):
+while walking the pelvis path carries the balance (see :mod:`mmh_drake.planning.walk_path`)
+and the CoM margin over the feet in contact is reported, not constrained.
 """
 
 from __future__ import annotations
@@ -35,13 +43,13 @@ from dataclasses import replace
 import numpy as np
 from pydrake.solvers import MathematicalProgram
 
-from ..body.joints import PELVIS_ANGLES, SIDES
+from ..body.joints import PELVIS_ANGLES, PELVIS_POSITION_NAMES, SIDES
 from ..errors import InputError
 from ..scene.builder import Scene, SceneDescription, build_scene
-from ..scene.support import polygon_margin, support_polygon
+from ..scene.support import polygon_halfplanes, polygon_margin, support_polygon
 from .constraints import (add_angle_bounds, add_balance_constraint, add_clearance_constraint, add_com_constraint,
-                          add_foot_constraints, add_grip_constraints, add_grip_costs, add_joint_limits, foot_targets,
-                          named)
+                          add_foot_constraints, add_grip_constraints, add_grip_costs, add_joint_limits,
+                          add_position_bounds, foot_targets, named, set_foot_targets)
 from .postures import KEY_POSTURES, PICKUP_POSTURE, UPRIGHT_POSTURE, posture_weights, symmetric_posture
 from .report import FrameOutcome, FrameReport
 from .shoulder_law import add_listing_constraints, listing_residuals
@@ -63,6 +71,7 @@ PELVIS_TILT_LIMIT_RAD = math.pi / 2
 #: 10 cm is smooth and costs at most a few tenths of a mm of extra clearance when several
 #: pairs are close at once (the sum of penalties is bounded).
 INFLUENCE_OFFSET_M = 0.1
+PELVIS_TRANSLATION = PELVIS_POSITION_NAMES[3:]
 
 
 class FrameIK:
@@ -97,10 +106,12 @@ class FrameIK:
         self.com = prog.NewContinuousVariables(3, "com")
         self.bindings.update(add_com_constraint(prog, q, self.com, plant, ctx))
         self.bindings.update(add_balance_constraint(prog, self.com[:2], self.corners, task.balance_margin_m))
+        self.balance_enforced = True
+        self.bindings.update(add_position_bounds(prog, [q[sc.index[n]] for n in PELVIS_TRANSLATION], "pelvis_path"))
         self.weights = np.diag(posture_weights(self.names))
         self.posture_cost = named("posture", prog.AddQuadraticErrorCost(self.weights, sc.q_standing, q))
-        named("com_centring", prog.AddQuadraticErrorCost(COM_WEIGHT * np.eye(2), self.corners.mean(axis=0),
-                                                         self.com[:2]))
+        self.com_cost = named("com_centring", prog.AddQuadraticErrorCost(COM_WEIGHT * np.eye(2),
+                                                                         self.corners.mean(axis=0), self.com[:2]))
         self.solver, self.options = make_solver(task.solver)
         if task.solver.name == "snopt":
             # Scale the variables so the cost Hessian is the identity, SNOPT's initial
@@ -118,6 +129,35 @@ class FrameIK:
         """q of one of :data:`~mmh_drake.ik.postures.KEY_POSTURES` (right foot where it stands)."""
         sc = self.scene
         return symmetric_posture(sc.plant, sc.plant_context, sc.index, sc.q_standing, KEY_POSTURES[name])
+
+    def set_feet(self, targets) -> None:
+        """Hold the feet at ``targets`` ({side: {point: p_W}} for the points of
+        :data:`~mmh_drake.ik.constraints.FOOT_POINT_MASKS`, m) from the next solve on."""
+        set_foot_targets(self.bindings, targets)
+
+    def set_pelvis_position(self, p_WPelvis=None) -> None:
+        """Hold the pelvis origin at ``p_WPelvis`` (m, W), or free it (None)."""
+        p = np.full(3, np.nan) if p_WPelvis is None else np.asarray(p_WPelvis, float)
+        lo, hi = np.where(np.isnan(p), -np.inf, p), np.where(np.isnan(p), np.inf, p)
+        b = self.bindings.get("pelvis_path")
+        if b is not None:
+            b.evaluator().set_bounds(lo, hi)
+
+    def set_support(self, corners, enforce: bool = True, com_target_xy=None) -> None:
+        """The support polygon (CCW corners (k, 2), m, W) of the feet in contact: the static
+        balance constraint keeps the CoM inside it shrunk by the margin when ``enforce``;
+        otherwise it is only measured (walking). ``com_target_xy`` (default its centre) is
+        where the soft CoM preference pulls."""
+        self.corners = np.asarray(corners, float)
+        self.balance_enforced = bool(enforce)
+        A, c = polygon_halfplanes(self.corners)
+        b = self.bindings.get("balance")
+        if b is not None:
+            upper = c - self.task.balance_margin_m if enforce else np.full(len(c), np.inf)
+            b.evaluator().UpdateCoefficients(A, np.full(len(c), -np.inf), upper)
+        x = self.corners.mean(axis=0) if com_target_xy is None else np.asarray(com_target_xy, float)
+        self.com_cost.evaluator().UpdateCoefficients(2.0 * COM_WEIGHT * np.eye(2), -2.0 * COM_WEIGHT * x,
+                                                     float(COM_WEIGHT * x @ x))
 
     def disable(self, *names: str) -> None:
         """Remove named constraints from the program (to show what they do; the report
@@ -223,8 +263,8 @@ class FrameIK:
         violated += [(f"clearance:{pair}", c - d_min)] if d_min < c - CLEARANCE_TOL_M else []
         active += [f"clearance:{p}" for d, p in pairs if d < c + ACTIVE_TOL]
         margin = polygon_margin(self.corners, plant.CalcCenterOfMassPositionInWorld(ctx)) - m
-        violated += [("balance", -margin)] if margin < -COM_TOL_M else []
-        active += ["balance"] if margin < ACTIVE_TOL else []
+        violated += [("balance", -margin)] if margin < -COM_TOL_M and self.balance_enforced else []
+        active += ["balance"] if margin < ACTIVE_TOL and self.balance_enforced else []
         success = status.success and not violated
         if not status.success and not violated:
             violated.append(("solver", float("nan")))

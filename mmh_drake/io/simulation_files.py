@@ -8,7 +8,8 @@ margin, active and violated constraints), ``kinetics.csv``
 frames that passed and ``excluded_from_peaks``, and ``niosh_lifting_equation``: RWL and LI
 of the task's box path, :meth:`~mmh_drake.analysis.niosh_lifting_equation.NioshLiftingResult.to_dict`),
 ``joint_angles.png``, ``kinetics.png`` and ``animation.html`` (a self-contained Meshcat
-recording).
+recording); step and carry tasks add ``footprints.csv`` (:mod:`mmh_drake.io.footprints_files`)
+and the ``gait`` entry of ``summary.json``.
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ from ..plots.joint_angles import plot_joint_angles
 from ..plots.kinetics import plot_kinetics
 from ..simulation.simulate import SimulationResult
 from ..viz.meshcat import animate_motion
+from .footprints_files import write_footprints
 from .frame_positions_files import write_frame_positions
 from .kinetics_files import KINETICS_CSV, KINETICS_PNG, write_kinetics_csv
 from .motion_files import FRAME_OK_COLUMN, time_table, write_motion
@@ -84,6 +86,8 @@ def _write_files(result: SimulationResult, out: Path, html: bool, kinetics: bool
     velocities[FRAME_OK_COLUMN] = frame_ok
     velocities.to_csv(put("joint_velocities.csv"), index=False)
     constraints_table(result).to_csv(put("constraints.csv"), index=False)
+    if result.walking is not None:  # step and carry tasks: the footstep plan
+        written.append(write_footprints(result.walking.plan.footsteps, out).name)
     summary = result.summary()
     # From the task (its box path, load and [niosh]), not the motion: the equation rates the job.
     summary["niosh_lifting_equation"] = niosh_lifting_equation_for_task(task).to_dict()

@@ -32,6 +32,7 @@ from ..motion.motion import LoadPath, Motion, MotionSource
 from ..planning.hand_path import BoxPath, plan_box_path
 from ..scene.builder import SceneDescription, build_scene
 from ..tasks.schema import Task
+from .walking import WalkingSolution, solve_walking_task
 
 
 @dataclass(frozen=True, eq=False)
@@ -55,6 +56,8 @@ class SimulationResult:
     build_s: float
     wall_time_s: float
     solver: str
+    #: Step and carry tasks: the walk (footsteps, feet and pelvis path, contact schedule).
+    walking: WalkingSolution | None = None
 
     @property
     def time_s(self) -> np.ndarray:
@@ -89,12 +92,15 @@ class SimulationResult:
     def summary(self) -> dict:
         """The numbers of ``summary.json`` (lengths m, times ms or s)."""
         ok = [r for r in self.reports if r.success] or list(self.reports)
-        return {
+        # While walking the CoM margin is measured, not constrained: the gait entry reports it.
+        balanced = [r for k, r in enumerate(self.reports)
+                    if self.walking is None or self.walking.balance_enforced[k]] or list(self.reports)
+        out = {
             "task": self.task.name, "subject": self.task.subject.name, "frames": self.frames,
             "succeeded_frames": self.succeeded_frames, "solver": self.solver,
             "max_hand_error_m": float(max(r.hand_error_m for r in self.reports)),
             "min_clearance_m": float(min(r.min_clearance_m for r in self.reports)),
-            "min_com_margin_m": float(min(r.com_margin_m for r in self.reports)),
+            "min_com_margin_m": float(min(r.com_margin_m for r in balanced)),
             "ik_ms_median": float(np.median(self.ik_ms)), "ik_ms_p95": float(np.percentile(self.ik_ms, 95)),
             "ik_ms_max": float(np.max(self.ik_ms)), "wall_time_s": float(self.wall_time_s),
             "build_s": float(self.build_s), "clearance_m": self.task.clearance_m,
@@ -102,13 +108,16 @@ class SimulationResult:
             "closest_pair": min(ok, key=lambda r: r.min_clearance_m).closest_pair,
             "failed_frames": self.failed_frames,
         }
+        if self.walking is not None:
+            out["gait"] = self.walking.summary()
+        return out
 
 
 def simulate_task(task: Task, frames: int | None = None, keep_going: bool = False, initial_posture=None,
                   progress: bool = False, disable: tuple[str, ...] = (),
                   body: BodyModel | None = None) -> SimulationResult:
     """Simulate ``task`` at ``frames`` frames (default the task's: 50 for a lift, 100 for a
-    twist).
+    twist, a step or a carry; step and carry: :mod:`mmh_drake.simulation.walking`).
 
     ``initial_posture``: the pickup posture, e.g. from measured data, as a mapping
     {CSV column name: value} or an array in ``CSV_POSITION_COLUMNS`` order (rad, m); it
@@ -121,7 +130,7 @@ def simulate_task(task: Task, frames: int | None = None, keep_going: bool = Fals
     reuses an already generated model of the task's subject.
     """
     t_start = time.perf_counter()
-    path = plan_box_path(task, frames)
+    path = None if task.walks else plan_box_path(task, frames)
     description = SceneDescription.of_task(task, body)
     scene = build_scene(description)
     ik = FrameIK(task, scene)
@@ -130,6 +139,16 @@ def simulate_task(task: Task, frames: int | None = None, keep_going: bool = Fals
         ik.use_pickup_posture(posture_q(initial_posture, scene))
     build_s = time.perf_counter() - t_start
     keep_going = keep_going or task.solver.keep_going
+    if task.walks:
+        walking = solve_walking_task(task, ik, frames, keep_going, progress)
+        load = LoadPath(task.load.mass_kg, walking.path.p_WBox, walking.path.yaw_rad, task.load.size_m)
+        motion = Motion(walking.path.time_s, walking.q, description.body, load, foot_contact=walking.foot_contact,
+                        frame_ok=np.array([r.success for r in walking.reports]), source=MotionSource.FRAME_IK,
+                        label=task.name)
+        _, v_columns, _ = smooth_derivatives(motion.time_s, unwrap_pelvis_angles(motion.columns))
+        return SimulationResult(task, motion, description, v_columns, walking.path, walking.reports,
+                                np.array([r.solve_ms for r in walking.reports]), build_s,
+                                time.perf_counter() - t_start, task.solver.name, walking)
     T = path.time_s[-1]
     qs, reports = [], []
     # The bar appears only when a run takes longer than a second.

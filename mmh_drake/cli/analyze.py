@@ -36,6 +36,8 @@ def run(args) -> int:
         analysis = analyze_experiment(src, args.measured)
         paths = write_experiment_analysis(analysis, out)
         print(format_anova(analysis.anova))
+        for note in analysis.notes:
+            print(f"note: {note}")
         for e in analysis.main_effects():
             means = ", ".join(f"{k} {v:.4g}" for k, v in e["means"].items())
             p = "" if e["p"] is None else f" (p = {e['p']:.2g})"

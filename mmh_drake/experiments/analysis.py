@@ -54,6 +54,7 @@ class ExperimentAnalysis:
     pca_eigenvectors: pd.DataFrame
     relative_phase: pd.DataFrame
     skipped_coordination: tuple[tuple[str, str], ...]
+    notes: tuple[str, ...] = ()
     prediction_errors: pd.DataFrame | None = None
     motion_errors_by_factor: pd.DataFrame | None = None
     motion_errors_by_trial: pd.DataFrame | None = None
@@ -78,7 +79,8 @@ class ExperimentAnalysis:
                 "factors": list(self.factors), "main_effects": self.main_effects(),
                 "pca_mean_proportion_first_component": float(self.pca_eigenvalues["proportion"].iloc[0])
                 if len(self.pca_eigenvalues) else None,
-                "coordination_skipped": [{"trial": a, "reason": b} for a, b in self.skipped_coordination]}
+                "coordination_skipped": [{"trial": a, "reason": b} for a, b in self.skipped_coordination],
+                "notes": list(self.notes)}
 
 
 def factor_names(table: pd.DataFrame) -> tuple[str, ...]:
@@ -104,9 +106,15 @@ def analyze_experiment(batch_dir, measured_dir=None) -> ExperimentAnalysis:
     extra = {}
     if measured_dir is not None:
         extra = _measured(batch_dir, table, factors, Path(measured_dir))
+    notes = []
+    try:
+        anova = anova_tables(table, factors)
+    except InputError as e:  # e.g. one trial per cell: no error term; the rest of the analysis stands
+        anova = pd.DataFrame(columns=["response", "term", "DF", "SS", "MS", "F", "p"])
+        notes.append(f"no ANOVA: {e}")
     return ExperimentAnalysis(factors, table, peaks_by_condition(table, factors), marginal_means(table, factors),
-                              anova_tables(table, factors), *_pca_tables(ok, factors, coords),
-                              _relative_phase(ok, factors, coords), tuple(skipped), **extra)
+                              anova, *_pca_tables(ok, factors, coords), _relative_phase(ok, factors, coords),
+                              tuple(skipped), tuple(notes), **extra)
 
 
 def _pca_tables(ok: pd.DataFrame, factors, coords: dict[str, Coordination]):

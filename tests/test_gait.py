@@ -43,7 +43,14 @@ def test_plan_geometry(plan):
     lengths = np.diff(x)
     L = plan.gait.step_length_m
     assert np.all(lengths <= L + 1e-12) and np.all(lengths[:-1] > 0)
-    assert np.allclose(lengths[:-2], L) and lengths[-1] == 0.0
+    assert lengths[-1] == 0.0
+    full = lengths[:-2]
+    if len(full) and not np.isclose(full[-1], L):
+        # A remainder under half a step is shared equally by the last two steps.
+        assert lengths[-2] == pytest.approx(full[-1]) and lengths[-2] >= 0.5 * L
+        full = full[:-1]
+    assert np.allclose(full, L)
+    assert lengths[-2] >= 0.5 * L or len(steps) == 2  # a short walk may be one short step
 
 
 @pytest.mark.parametrize("plan", _plans(), ids=[f"{d:.2f}m" for d, _, _ in CASES])

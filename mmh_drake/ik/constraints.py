@@ -74,6 +74,37 @@ def set_foot_targets(bindings: Mapping[str, object], targets: Mapping[str, Mappi
             bindings[f"foot_{side}.{point}"].evaluator().set_bounds(np.where(mask, p, -np.inf), np.where(mask, p, np.inf))
 
 
+def add_point_constraints(prog, q, plant, plant_context, frames: Mapping[str, str]) -> dict:
+    """Position constraints on the origins of ``frames`` ({binding name: frame name}) in W,
+    unbounded until their bounds are set (e.g. the swing foot's ankle, per frame)."""
+    W = plant.world_frame()
+    out = {}
+    for name, frame in frames.items():
+        c = PositionConstraint(plant=plant, frameA=W, p_AQ_lower=np.full(3, -np.inf), p_AQ_upper=np.full(3, np.inf),
+                               frameB=plant.GetFrameByName(frame), p_BQ=np.zeros(3), plant_context=plant_context)
+        out[name] = named(name.split(".")[0], prog.AddConstraint(c, q))
+    return out
+
+
+def set_swing_foot(bindings: Mapping[str, object], side: str, p_ankle_W, y_m: float, floor_z_m: float) -> None:
+    """A swing foot: its ankle at ``p_ankle_W`` (m, W; binding ``foot_<side>.ankle`` of
+    :func:`add_point_constraints`), heel and toe on the line y = ``y_m`` (no yaw), every sole
+    point above the floor; its pitch and roll are left to the posture cost (the ankle
+    stays near neutral instead of following a prescribed foot angle)."""
+    inf = np.inf
+    p = np.asarray(p_ankle_W, float)
+    bindings[f"foot_{side}.ankle"].evaluator().set_bounds(p, p)
+    bindings[f"foot_{side}.heel"].evaluator().set_bounds(np.array([-inf, y_m, floor_z_m]), np.array([inf, y_m, inf]))
+    bindings[f"foot_{side}.toe"].evaluator().set_bounds(np.array([-inf, y_m, floor_z_m]), np.array([inf, y_m, inf]))
+    bindings[f"foot_{side}.sole_lateral"].evaluator().set_bounds(np.array([-inf, -inf, floor_z_m]),
+                                                                 np.full(3, inf))
+
+
+def release_point(bindings: Mapping[str, object], name: str) -> None:
+    """Unbind a constraint of :func:`add_point_constraints`."""
+    bindings[name].evaluator().set_bounds(np.full(3, -np.inf), np.full(3, np.inf))
+
+
 def add_position_bounds(prog, variables, name: str) -> dict:
     """A bounding box on ``variables`` (e.g. the pelvis translation), unbounded until its
     bounds are set (``binding.evaluator().set_bounds``), under ``name``."""

@@ -49,7 +49,8 @@ from ..scene.builder import Scene, SceneDescription, build_scene
 from ..scene.support import polygon_halfplanes, polygon_margin, support_polygon
 from .constraints import (add_angle_bounds, add_balance_constraint, add_clearance_constraint, add_com_constraint,
                           add_foot_constraints, add_grip_constraints, add_grip_costs, add_joint_limits,
-                          add_position_bounds, foot_targets, named, set_foot_targets)
+                          add_point_constraints, add_position_bounds, foot_targets, named, release_point,
+                          set_foot_targets, set_swing_foot)
 from .postures import KEY_POSTURES, PICKUP_POSTURE, UPRIGHT_POSTURE, posture_weights, symmetric_posture
 from .report import FrameOutcome, FrameReport
 from .shoulder_law import add_listing_constraints, listing_residuals
@@ -108,6 +109,7 @@ class FrameIK:
         self.bindings.update(add_balance_constraint(prog, self.com[:2], self.corners, task.balance_margin_m))
         self.balance_enforced = True
         self.bindings.update(add_position_bounds(prog, [q[sc.index[n]] for n in PELVIS_TRANSLATION], "pelvis_path"))
+        self.bindings.update(add_point_constraints(prog, q, plant, ctx, {f"foot_{s}.ankle": f"ankle_{s}" for s in SIDES}))
         self.weights = np.diag(posture_weights(self.names))
         self.posture_cost = named("posture", prog.AddQuadraticErrorCost(self.weights, sc.q_standing, q))
         self.com_cost = named("com_centring", prog.AddQuadraticErrorCost(COM_WEIGHT * np.eye(2),
@@ -130,10 +132,19 @@ class FrameIK:
         sc = self.scene
         return symmetric_posture(sc.plant, sc.plant_context, sc.index, sc.q_standing, KEY_POSTURES[name])
 
-    def set_feet(self, targets) -> None:
-        """Hold the feet at ``targets`` ({side: {point: p_W}} for the points of
-        :data:`~mmh_drake.ik.constraints.FOOT_POINT_MASKS`, m) from the next solve on."""
-        set_foot_targets(self.bindings, targets)
+    def set_feet(self, targets, swing: dict | None = None) -> None:
+        """Hold the feet in contact at ``targets`` ({side: {point: p_W}} for the points of
+        :data:`~mmh_drake.ik.constraints.FOOT_POINT_MASKS`, m) from the next solve on, and
+        put a swinging foot's ankle at ``swing[side]`` (m, W) with its sole above the floor
+        (:func:`~mmh_drake.ik.constraints.set_swing_foot`)."""
+        swing = swing or {}
+        set_foot_targets(self.bindings, {s: p for s, p in targets.items() if s not in swing})
+        for s in targets:
+            if s not in swing:
+                release_point(self.bindings, f"foot_{s}.ankle")
+        for s, p_ankle in swing.items():
+            set_swing_foot(self.bindings, s, p_ankle, float(targets[s]["heel"][1]),
+                           self.task.workstation.floor_height_m)
 
     def set_pelvis_position(self, p_WPelvis=None) -> None:
         """Hold the pelvis origin at ``p_WPelvis`` (m, W), or free it (None)."""

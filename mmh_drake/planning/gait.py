@@ -51,6 +51,9 @@ DOUBLE_SUPPORT_FRACTION = 0.20
 # Model choices: walking (not running, not shuffling); a carry in a lab or workplace.
 SPEED_RANGE_M_PER_S = (0.3, 2.5)
 DISTANCE_RANGE_M = (0.05, 100.0)
+#: A last step shorter than this fraction of the step length is merged with the one before
+#: (model choice: both become equal, between half a step and a step).
+MIN_LAST_STEP_FRACTION = 0.5
 HALF_STEP_WIDTH_RANGE_M = (0.0, 0.3)
 FEET = ("r", "l")  # the order of the columns of feet_in_contact
 
@@ -174,7 +177,8 @@ def plan_footsteps(distance_m: float, stature_m: float, speed_m_per_s: float = D
     The feet start side by side at y = +-``half_step_width_m`` (pass the model's foot
     spacing, e.g. ``BodyGeometry.hip_half_width_m``), heels at x = 0. ``lead_foot`` steps
     first; footprints alternate at the planned step length, the last one shortened to land
-    at ``distance_m``, and a closing step brings the other foot beside it. Heel strikes
+    at ``distance_m`` (when that would leave less than half a step, the last two share the
+    remainder equally), and a closing step brings the other foot beside it. Heel strikes
     follow one another every step period from ``start_time_s`` (s); see the module
     docstring for the timing.
     """
@@ -187,6 +191,11 @@ def plan_footsteps(distance_m: float, stature_m: float, speed_m_per_s: float = D
     # A small tolerance so that a distance of exactly k step lengths takes k steps, not k + 1.
     n = max(1, math.ceil(d / L - 1e-9))
     x_steps = [min(k * L, d) for k in range(1, n + 1)] + [d]  # n steps, then the closing step
+    rest = d - (n - 1) * L
+    if n >= 2 and rest < MIN_LAST_STEP_FRACTION * L:
+        # A remainder shorter than half a step is shared by the last two steps (a 4 cm step
+        # is a shuffle, not a step): each (L + rest) / 2.
+        x_steps[n - 2] = (n - 2) * L + 0.5 * (L + rest)
     other = FEET[1 - FEET.index(lead_foot)]
     feet = [lead_foot if k % 2 == 0 else other for k in range(n + 1)]
     y_of = {"r": -w, "l": w}

@@ -23,8 +23,9 @@ axis (positive: heel up) and translated by ``delta_m``. Per footprint:
   dorsiflex much on a flat foot; in steady walking that is near mid-stance, about 30 % of
   the gait cycle, where Perry places heel rise at 31 %).
 
-A foot that lands beside the other (the closing step) or leaves from beside it (the first
-step from standing) lands or leaves flat. The point the foot rolls about never moves while
+A foot that lands beside the other (the closing step, a short last step: less than
+:data:`AHEAD_M` ahead) or leaves from beside it (the first step from standing) lands or
+leaves flat. The point the foot rolls about never moves while
 the foot is in contact (no sliding), and no sole point goes below the floor.
 
 Why the feet roll instead of standing flat through stance (the issue asks for "stance foot
@@ -44,8 +45,11 @@ Pelvis: cubic splines (the original's choice, dissertation section 3.1.2.5)
 Clamped cubic splines (at rest at both ends) per coordinate through knots at the start, the
 middle of each single support, the middle of each double support and the end:
 
-* x: the midpoint of the two footprints at mid double support (so the pelvis advances one
-  step length per step period: nearly constant speed in steady walking);
+* x: ahead of the midpoint of the two footprints at mid double support by
+  :data:`PELVIS_LEAD_FRACTION` of their distance
+  (so the pelvis advances one step length per step period: nearly constant speed in steady
+  walking; the lead puts the hips over the leading foot's heel early enough for the leading
+  leg to reach it at heel strike without a deep drop of the pelvis);
 * y: shifted :data:`PELVIS_SWAY_M` toward the stance foot at mid single support, centred
   at mid double support;
 * z: highest at mid single support and :data:`PELVIS_EXCURSION_M` lower at mid double
@@ -75,9 +79,10 @@ from scipy.interpolate import CubicSpline
 from ..errors import SolverError
 from .gait import FEET, Footstep, FootstepPlan
 
-#: Toes up at heel strike (rad). Model choice of the order of the 20-25 deg foot-floor angle
-#: at initial contact in normal gait (Perry 1992: ankle at neutral, shank inclined forward).
-HEEL_STRIKE_PITCH_RAD = math.radians(10.0)
+#: Toes up at heel strike (rad). Model choice below the 20-25 deg foot-floor angle at
+#: initial contact in normal gait (Perry 1992: ankle at neutral, shank inclined forward):
+#: with 20 deg the landing ankle of the closing steps reaches its dorsiflexion limit.
+HEEL_STRIKE_PITCH_RAD = math.radians(15.0)
 #: Heel up at toe off (rad). Model choice: Perry's pre-swing ends with ~20 deg ankle
 #: plantar flexion on a forward-inclined shank; 35 deg keeps the trailing ankle within its
 #: range at the formula's step length.
@@ -96,13 +101,20 @@ REACH_MARGIN_M = 0.005
 #: Lateral shift of the pelvis toward the stance foot (m): half the ~4 cm side-to-side
 #: excursion of normal walking (Perry 1992); model choice.
 PELVIS_SWAY_M = 0.02
+#: How far the pelvis is ahead of the footprints' midpoint at mid double support, as a
+#: fraction of their distance (8 cm at a 0.74 m step). Model choice: with the pelvis at the
+#: midpoint the leading leg reaches its heel at heel strike only with the pelvis about 10 cm
+#: below standing height.
+PELVIS_LEAD_FRACTION = 0.11
 #: The legs are never fully straight: at least this knee flexion (rad) at every instant.
 MIN_KNEE_FLEXION_RAD = math.radians(10.0)
 #: Dense samples per second of the reach check of the pelvis path.
 CHECK_RATE_HZ = 400.0
 #: Sole points of a foot (the IK's constraint points and the support polygon's).
 SOLE_POINTS = ("heel", "toe", "sole_lateral", "sole_medial")
-_X_TOL_M = 1e-6
+#: A foot counts as ahead of (or behind) the other when their footprints are this far
+#: apart along x (m): closer ones (the closing step, a short last step) land and leave flat.
+AHEAD_M = 0.1
 
 
 def pitch_matrix(pitch_rad: float) -> np.ndarray:
@@ -198,12 +210,12 @@ def _foot_phases(plan: FootstepPlan, foot: str, standing: dict[str, np.ndarray],
     for i, f in enumerate(mine):
         t_on, t_off = f.time_on_s, f.time_off_s
         t_flat, t_rise = t_on, t_off
-        if f.step > 0 and f.x_m > other_at(t_on).x_m + _X_TOL_M:  # lands ahead: heel rocker
+        if f.step > 0 and f.x_m > other_at(t_on).x_m + AHEAD_M:  # lands ahead: heel rocker
             t_flat = min(p.time_off_s for p in other if p.time_off_s > t_on)
             phases.append(FootPhase(foot, "heel_rocker", t_on, t_flat, at_point(f, "heel", -HEEL_STRIKE_PITCH_RAD),
                                     flat(f), "heel"))
         leaves = i + 1 < len(mine)
-        if leaves and other_at(t_off).x_m > f.x_m + _X_TOL_M:  # the other foot ahead: forefoot rocker
+        if leaves and other_at(t_off).x_m > f.x_m + AHEAD_M:  # the other foot ahead: forefoot rocker
             ankle_x = flat(f).apply(standing["ankle"], standing["ankle"])[0]
             t_rise = max(_first_time_above(pelvis_x, ankle_x, t_flat, t_off), t_flat)
         phases.append(FootPhase(foot, "flat", t_flat, t_rise, flat(f), flat(f), None))
@@ -213,7 +225,7 @@ def _foot_phases(plan: FootstepPlan, foot: str, standing: dict[str, np.ndarray],
         if leaves:
             nxt = mine[i + 1]
             start = phases[-1].end
-            lands_ahead = nxt.x_m > other_at(nxt.time_on_s).x_m + _X_TOL_M
+            lands_ahead = nxt.x_m > other_at(nxt.time_on_s).x_m + AHEAD_M
             end = at_point(nxt, "heel", -HEEL_STRIKE_PITCH_RAD) if lands_ahead else flat(nxt)
             phases.append(FootPhase(foot, "swing", t_off, nxt.time_on_s, start, end, None))
     return phases
@@ -320,7 +332,8 @@ def plan_walk(plan: FootstepPlan, standing: dict[str, dict[str, np.ndarray]], p_
             x_k.append(p0[0] + plan.distance_m); y_k.append(p0[1])
         elif kind == "double":
             feet = [f for f in plan.footsteps if f.time_on_s <= t <= f.time_off_s]
-            mid_x[t] = float(np.mean([f.x_m for f in feet]))
+            xs = [f.x_m for f in feet]
+            mid_x[t] = float(np.mean(xs)) + PELVIS_LEAD_FRACTION * (max(xs) - min(xs))
             x_k.append(p0[0] + mid_x[t]); y_k.append(p0[1])
         else:
             x_k.append(np.nan)  # filled below from the neighbouring knots

@@ -145,7 +145,8 @@ def solve_walking_task(task, ik: FrameIK, frames: int | None = None, keep_going:
             feet = {s: walk.foot_points(s, t[k]) for s in FEET}
             on = walk.in_contact(t[k])[0]
             p_pelvis = walk.pelvis_position(t[k])[0]
-            ik.set_feet({s: {p: feet[s][p] for p, _ in FOOT_POINT_MASKS} for s in FEET})
+            ik.set_feet({s: {p: feet[s][p] for p, _ in FOOT_POINT_MASKS} for s in FEET},
+                        swing={s: feet[s]["ankle"] for s, c in zip(FEET, on) if not c})
             ik.set_pelvis_position(p_pelvis)
             ik.set_support(_polygon([feet[s] for s, c in zip(FEET, on) if c]), enforce=False,
                            com_target_xy=p_pelvis[:2] + com_offset)

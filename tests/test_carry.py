@@ -1,0 +1,228 @@
+"""Step and carry tasks with the per-frame IK (issue 12): the walk, the feet, the pelvis, the
+box and the kinetics with the contact schedule, measured on the solved motion with a plant
+of its own (the kinetics model's), not read back from the IK's constraints."""
+
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from pydrake.multibody.tree import JacobianWrtVariable
+
+from mmh_drake.body.joints import CSV_POSITION_COLUMNS
+from mmh_drake.dynamics.analyze import analyze_motion
+from mmh_drake.dynamics.inverse_dynamics import KineticsModel
+from mmh_drake.dynamics.smoothing import smooth_derivatives
+from mmh_drake.errors import TaskFileError
+from mmh_drake.io.footprints_files import footprint_array, read_footprints
+from mmh_drake.io.simulation_files import write_outputs
+from mmh_drake.motion.columns import unwrap_pelvis_angles
+from mmh_drake.planning.walk_path import SOLE_POINTS
+from mmh_drake.simulation.simulate import simulate_task
+from mmh_drake.tasks.loader import load_task
+from mmh_drake.tasks.variants import vary_task
+
+#: The feet must not slide and must not sink (m): the issue's 1 mm.
+SLIDE_TOL_M = 1e-3
+#: A sole point this close to the floor counts as touching it (m).
+TOUCH_M = 1e-3
+STEP_TASKS = ("step_fast_10lb", "step_fast_20lb", "step_slow_10lb", "step_slow_20lb")
+WALKING_TASKS = STEP_TASKS + ("carry_slow_20lb",)
+
+
+def sole_points(motion):
+    """{(side, point): (N, 3)} sole points in W by forward kinematics on the kinetics
+    model's plant (built apart from the IK's scene)."""
+    kin = KineticsModel(motion.body)
+    plant = kin.plant
+    ctx = plant.CreateDefaultContext()
+    q = kin.columns.to_q(motion.columns)
+    out = {(s, n): np.zeros((motion.frames, 3)) for s in "rl" for n in SOLE_POINTS}
+    for k in range(motion.frames):
+        plant.SetPositions(ctx, q[k])
+        for (s, n), arr in out.items():
+            arr[k] = plant.GetFrameByName(f"{n}_{s}").CalcPoseInWorld(ctx).translation()
+    return out
+
+
+def check_walk(result):
+    """The physics every step and carry motion must show; returns the measured figures."""
+    motion, walking = result.motion, result.walking
+    assert result.succeeded_frames == result.frames, [r.describe() for r in result.reports if not r.success]
+    pts = sole_points(motion)
+    lowest = min(p[:, 2].min() for p in pts.values())
+    assert lowest > -SLIDE_TOL_M, f"a sole point {lowest * 1e3:.2f} mm below the floor"
+    # Stance feet do not slide: over each stretch of contact on one footprint, every sole
+    # point touching the floor stays where it touched it (the foot may roll about it).
+    contact = motion.foot_contact
+    slide = 0.0
+    for i, side in enumerate("rl"):
+        k = 0
+        while k < motion.frames:
+            if not contact[k, i]:
+                k += 1
+                continue
+            j = k
+            while j + 1 < motion.frames and contact[j + 1, i]:
+                j += 1
+            for n in SOLE_POINTS:
+                p = pts[(side, n)][k:j + 1]
+                touching = p[:, 2] < TOUCH_M
+                if touching.sum() > 1:
+                    first = p[np.flatnonzero(touching)[0]]
+                    slide = max(slide, float(np.max(np.linalg.norm(p[touching] - first, axis=1))))
+            # Something touches the floor whenever the foot is in contact.
+            assert min(pts[(side, n)][k:j + 1, 2].min() for n in SOLE_POINTS) < TOUCH_M
+            k = j + 1
+    assert slide < SLIDE_TOL_M, f"a stance foot slides {slide * 1e3:.2f} mm"
+    # The pelvis rises and falls by 2 to 6 cm per step (measured on the solved motion).
+    z = motion.position("pelvis_z")
+    exc = walking.walk.excursions_m(motion.time_s, z)
+    assert len(exc) >= 1 and np.all((exc >= 0.02) & (exc <= 0.06)), exc
+    # The box stays in front of the body while walking, clear of the legs.
+    walk = walking.plan.phase == "walk"
+    ahead = result.path.p_WBox[walk, 0] - motion.position("pelvis_x")[walk]
+    assert np.all(ahead > 0.5 * result.task.load.size_m[0]), ahead.min()
+    assert min(r.min_clearance_m for r in result.reports) > result.task.clearance_m - 1e-3
+    return {"slide_m": slide, "lowest_m": lowest, "excursions_m": exc}
+
+
+@pytest.fixture(scope="module")
+def carry():
+    return simulate_task(load_task("carry_slow_20lb"))
+
+
+@pytest.fixture(scope="module")
+def step():
+    return simulate_task(load_task("step_slow_20lb"))
+
+
+def test_step_task_files_complete_the_twelve_conditions():
+    tasks = {n: load_task(n) for n in STEP_TASKS}
+    for name, t in tasks.items():
+        speed, mass = name.split("_")[1:]
+        assert t.kind == "step" and t.frames == 100 and t.walk.distance_m == 0.5
+        assert t.load.mass_kg == pytest.approx(float(mass[:-2]) * 0.45359237)
+        lift = load_task(f"lift_{speed}_{mass}")
+        # The same mean load speeds as the lift: durations in the lift's slow/fast ratio.
+        ratio = tasks[f"step_slow_{mass}"].duration_s / tasks[f"step_fast_{mass}"].duration_s
+        assert ratio == pytest.approx(load_task(f"lift_slow_{mass}").duration_s
+                                      / load_task(f"lift_fast_{mass}").duration_s, rel=0.01)
+        assert t.workstation.platform.size_m == lift.workstation.platform.size_m
+    assert tasks["step_fast_20lb"].walk.speed_m_per_s > tasks["step_slow_20lb"].walk.speed_m_per_s
+    carry = load_task("carry_slow_20lb")
+    assert carry.kind == "carry" and carry.walk.distance_m >= 3.0 and carry.frames == 100
+
+
+def test_walk_section_required_and_refused(tmp_path):
+    with pytest.raises(TaskFileError, match="walk"):
+        vary_task(load_task("lift_slow_20lb"), kind="carry")
+    with pytest.raises(TaskFileError, match="walk"):
+        vary_task(load_task("step_slow_20lb"), kind="lift")
+
+
+def test_step_task_walks(step):
+    m = check_walk(step)
+    g = step.summary()["gait"]
+    assert g["steps"] == 2 and g["distance_m"] == 0.5
+    assert m["slide_m"] < SLIDE_TOL_M
+
+
+def test_carry_walks_three_metres(carry):
+    check_walk(carry)
+    fp = carry.walking.plan.footsteps
+    assert fp.distance_m == 3.0
+    # The feet stand where the footprints say, at mid single support (the stance heel).
+    pts = sole_points(carry.motion)
+    t = carry.time_s
+    for f in fp.footsteps:
+        inside = (t > f.time_on_s) & (t < f.time_off_s)
+        flat = [k for k in np.flatnonzero(inside)
+                if all(pts[(f.foot, n)][k, 2] < TOUCH_M for n in ("heel", "toe"))]
+        assert flat, f
+        heel = pts[(f.foot, "heel")][flat[0]]
+        assert math.dist(heel[:2], (f.x_m, f.y_m)) < SLIDE_TOL_M
+
+
+def test_phases_join_without_jumps(carry):
+    """Lift, walk and set-down join at rest: no joint speed at a junction beyond what the
+    motion has elsewhere, and no frame-to-frame step larger than the largest inside a phase."""
+    t, cols = carry.time_s, unwrap_pelvis_angles(carry.motion.columns)
+    dq = np.abs(np.diff(cols, axis=0))
+    phase = carry.walking.plan.phase
+    junction = np.flatnonzero(phase[1:] != phase[:-1])
+    assert len(junction) == 2
+    inside = np.ones(len(dq), bool)
+    inside[junction] = False
+    # A jump would be a step at the junction far beyond any step within the phases.
+    assert np.all(dq[junction] <= dq[inside].max(axis=0) + 1e-9)
+    _, v, _ = smooth_derivatives(t, cols)
+    joints = slice(0, len(CSV_POSITION_COLUMNS) - 6)
+    # The phases join at rest: at a junction every joint is slower than 1 rad/s.
+    assert np.abs(v[junction][:, joints]).max() < 1.0
+
+
+def test_carry_kinetics_single_support_and_balance(carry):
+    """Single support: the whole ground reaction on the stance foot. Residual zero, and the
+    ground plus load forces balance the rate of change of the total momentum computed from
+    the centre-of-mass acceleration (Drake's CoM Jacobian, not the inverse dynamics)."""
+    motion = carry.motion
+    kin_result = analyze_motion(motion)
+    contact = motion.foot_contact
+    single = contact.sum(axis=1) == 1
+    assert single.sum() >= 10
+    for i, side in enumerate("rl"):
+        swing = single & ~contact[:, i]
+        stance = single & contact[:, i]
+        assert np.all(kin_result.foot_forces_W[side][swing] == 0.0)
+        assert np.all(kin_result.foot_forces_W[side][stance][:, 2] > 0.0)
+    weight = (motion.body.subject.body_mass_kg + motion.load_mass_kg) * 9.81
+    assert np.abs(kin_result.residual).max() < 1e-6 * weight
+    # Total momentum: sum of foot forces + load force on the hands = M (a_com - g).
+    model = KineticsModel(motion.body)
+    plant = model.plant
+    ctx = plant.CreateDefaultContext()
+    pos, vel, acc = smooth_derivatives(motion.time_s, unwrap_pelvis_angles(motion.columns))
+    q, v, vd = model.state_from_columns(pos, vel, acc)
+    W = plant.world_frame()
+    M = plant.CalcTotalMass(ctx)
+    g = plant.gravity_field().gravity_vector()
+    worst = 0.0
+    for k in range(motion.frames):
+        plant.SetPositions(ctx, q[k])
+        plant.SetVelocities(ctx, v[k])
+        J = plant.CalcJacobianCenterOfMassTranslationalVelocity(ctx, JacobianWrtVariable.kV, W, W)
+        a_com = J @ vd[k] + plant.CalcBiasCenterOfMassTranslationalAcceleration(ctx, JacobianWrtVariable.kV, W, W)
+        F = kin_result.foot_forces_W["r"][k] + kin_result.foot_forces_W["l"][k] + kin_result.hand_force_W[k]
+        worst = max(worst, float(np.linalg.norm(F - M * (a_com - g))))
+    assert worst < 1e-6 * weight
+
+
+def test_outputs_footprints_and_gait(carry, tmp_path):
+    paths, summary = write_outputs(carry, tmp_path / "out", html=False)
+    names = {p.name for p in paths}
+    assert "footprints.csv" in names
+    back = read_footprints(tmp_path / "out" / "footprints.csv")
+    assert np.allclose(footprint_array(back), footprint_array(carry.walking.plan.footsteps.footsteps), atol=1e-8)
+    gait = summary["gait"]
+    assert gait["step_length_m"] == pytest.approx(math.sqrt(0.004 * 78.0 * 1.75))
+    assert gait["duration_s"] == pytest.approx(carry.time_s[-1])
+    assert all(0.02 <= e <= 0.06 for e in gait["pelvis_excursion_per_step_m"])
+    assert "l5s1_compression_N" in summary["peaks"]
+
+
+def test_trajopt_refuses_walking_tasks(tmp_path):
+    out = tmp_path / "x"
+    p = subprocess.run([sys.executable, "-m", "mmh_drake.cli.main", "simulate", "step_slow_20lb", "--method",
+                        "trajopt", "--out", str(out)], capture_output=True, text=True)
+    assert p.returncode == 2 and not out.exists()
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and "trajopt does not handle step" in lines[0] and "Traceback" not in p.stderr
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("subject", range(1, 11))
+@pytest.mark.parametrize("task", WALKING_TASKS)
+def test_all_subjects_walk(task, subject):
+    check_walk(simulate_task(load_task(task, subject)))

@@ -22,6 +22,7 @@ from mmh_drake.planning.walk_path import SOLE_POINTS
 from mmh_drake.simulation.simulate import simulate_task
 from mmh_drake.tasks.loader import load_task
 from mmh_drake.tasks.variants import vary_task
+from mmh_drake.viz.meshcat import animate_motion, start_quiet_meshcat
 
 #: The feet must not slide and must not sink (m): the issue's 1 mm.
 SLIDE_TOL_M = 1e-3
@@ -209,7 +210,21 @@ def test_outputs_footprints_and_gait(carry, tmp_path):
     assert gait["step_length_m"] == pytest.approx(math.sqrt(0.004 * 78.0 * 1.75))
     assert gait["duration_s"] == pytest.approx(carry.time_s[-1])
     assert all(0.02 <= e <= 0.06 for e in gait["pelvis_excursion_per_step_m"])
-    assert "l5s1_compression_N" in summary["peaks"]
+    assert "l5s1_compression_N" in summary["peaks"] and "stance_moments.png" in names
+    # Single-support peaks of the stance legs: both legs stand alone, hip, knee and ankle.
+    peaks = gait["single_support_peaks"]
+    assert set(peaks) == {"r", "l"} and all(set(p) == {"hip", "knee", "ankle"} for p in peaks.values())
+    single = carry.motion.foot_contact.sum(axis=1) == 1
+    t_single = carry.time_s[single]
+    assert all(min(abs(t_single - j["time_s"])) < 1e-9 for p in peaks.values() for j in p.values())
+
+
+def test_animation_draws_the_footprints(carry):
+    meshcat = start_quiet_meshcat()
+    animate_motion(carry.motion, carry.scene, meshcat=meshcat, footsteps=carry.walking.plan.footsteps.footsteps)
+    n = len(carry.walking.plan.footsteps.footsteps)
+    assert all(meshcat.HasPath(f"footprints/{k:02d}_{f.foot}")
+               for k, f in enumerate(carry.walking.plan.footsteps.footsteps)) and n >= 8
 
 
 def test_trajopt_refuses_walking_tasks(tmp_path):

@@ -9,7 +9,8 @@ frames that passed and ``excluded_from_peaks``, and ``niosh_lifting_equation``: 
 of the task's box path, :meth:`~mmh_drake.analysis.niosh_lifting_equation.NioshLiftingResult.to_dict`),
 ``joint_angles.png``, ``kinetics.png`` and ``animation.html`` (a self-contained Meshcat
 recording); step and carry tasks add ``footprints.csv`` (:mod:`mmh_drake.io.footprints_files`)
-and the ``gait`` entry of ``summary.json``.
+and the ``gait`` entry of ``summary.json`` (with the stance legs' peak moments) and
+``stance_moments.png`` (:mod:`mmh_drake.plots.stance`).
 """
 
 from __future__ import annotations
@@ -24,8 +25,10 @@ from ..analysis.niosh_lifting_equation import niosh_lifting_equation_for_task
 from ..analysis.peaks import kinetics_peaks
 from ..body.joints import CSV_POSITION_COLUMNS
 from ..dynamics.analyze import analyze_motion
+from ..dynamics.stance import stance_moment_peaks
 from ..plots.joint_angles import plot_joint_angles
 from ..plots.kinetics import plot_kinetics
+from ..plots.stance import plot_stance_moments
 from ..simulation.simulate import SimulationResult
 from ..viz.meshcat import animate_motion
 from .footprints_files import write_footprints
@@ -37,6 +40,8 @@ from .output_folder import atomic_output_folder
 OUTPUT_FILES = ("joint_angles.csv", "motion.json", "joint_velocities.csv", "box_path.csv", "constraints.csv",
                 "summary.json", "joint_angles.png", "kinetics.csv", "kinetics.png", "animation.html",
                 "frame_positions.csv")
+#: Step and carry tasks only: the stance legs' moments.
+STANCE_PNG = "stance_moments.png"
 
 
 def constraints_table(result: SimulationResult) -> pd.DataFrame:
@@ -97,8 +102,12 @@ def _write_files(result: SimulationResult, out: Path, html: bool, kinetics: bool
         summary["peaks"] = kinetics_peaks(kin, frame_ok)
         summary["excluded_from_peaks"] = [int(k) for k in np.flatnonzero(~frame_ok)]
         plot_kinetics(kin, put(KINETICS_PNG), frame_ok=frame_ok)
+        if result.walking is not None:  # the stance legs' moments of a step or carry
+            summary["gait"]["single_support_peaks"] = stance_moment_peaks(kin, result.motion.foot_contact, frame_ok)
+            plot_stance_moments(kin, result.motion.foot_contact, put(STANCE_PNG), title=f"{task.name}: stance legs")
     put("summary.json").write_text(json.dumps(summary, indent=2, default=json_default) + "\n")
     plot_joint_angles(t, result.q_columns, put("joint_angles.png"), title=f"{task.name}: {task.subject.name}")
     if html:
-        animate_motion(result.motion, result.scene, meshcat=meshcat, html_path=put("animation.html"))
+        animate_motion(result.motion, result.scene, meshcat=meshcat, html_path=put("animation.html"),
+                       footsteps=None if result.walking is None else result.walking.plan.footsteps.footsteps)
     return written, summary

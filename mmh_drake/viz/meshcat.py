@@ -11,8 +11,11 @@ import logging
 from pathlib import Path
 
 import numpy as np
+from pydrake.geometry import Box, Rgba
 from pydrake.geometry import StartMeshcat as _start_meshcat
+from pydrake.math import RigidTransform, RollPitchYaw
 
+from ..body.geometry import body_geometry
 from ..body.model import BodyModel
 from ..interrupts import raise_if_interrupted
 from ..motion.motion import Motion
@@ -40,15 +43,32 @@ def start_quiet_meshcat():
     return meshcat
 
 
+#: Footprint marks on the floor: right foot, left foot (RGBA), and their thickness (m).
+FOOTPRINT_RGBA = {"r": Rgba(0.85, 0.35, 0.2, 0.6), "l": Rgba(0.2, 0.45, 0.85, 0.6)}
+FOOTPRINT_THICKNESS_M = 0.002
+
+
+def draw_footprints(meshcat, footsteps, foot_length_m: float, foot_width_m: float, floor_z_m: float = 0.0) -> None:
+    """Thin marks on the floor where the footstep plan puts the feet (heel at the
+    footprint's point, the foot's length along its yaw), right and left in two colours."""
+    for k, f in enumerate(footsteps):
+        path = f"footprints/{k:02d}_{f.foot}"
+        meshcat.SetObject(path, Box(foot_length_m, foot_width_m, FOOTPRINT_THICKNESS_M), FOOTPRINT_RGBA[f.foot])
+        along = np.array([np.cos(f.yaw_rad), np.sin(f.yaw_rad), 0.0])
+        centre = np.array([f.x_m, f.y_m, floor_z_m + 0.5 * FOOTPRINT_THICKNESS_M]) + 0.5 * foot_length_m * along
+        meshcat.SetTransform(path, RigidTransform(RollPitchYaw(0.0, 0.0, f.yaw_rad), centre))
+
+
 def animate_motion(motion: Motion, scene: SceneDescription | None = None, *, meshcat=None,
-                   html_path=None) -> str | None:
+                   html_path=None, footsteps=None) -> str | None:
     """Play ``motion`` in Meshcat and optionally save it as one HTML file.
 
     ``scene`` describes what else is drawn (box, platforms; default: the motion's body
     alone, plus its load's box when it has a size). The box follows ``motion.load``. A
     Meshcat server is started when none is given (quietly, see :func:`start_quiet_meshcat`,
     when only the HTML file is wanted). Returns the path written, if any. The recording
-    loops at real time in the browser and needs no network once saved."""
+    loops at real time in the browser and needs no network once saved. ``footsteps`` (a
+    walk's :class:`~mmh_drake.planning.gait.Footstep` sequence) are drawn on the floor."""
     if scene is None:
         scene = SceneDescription(motion.body)
     motion.require_body(scene.body, "scene")
@@ -56,6 +76,9 @@ def animate_motion(motion: Motion, scene: SceneDescription | None = None, *, mes
         meshcat = start_quiet_meshcat() if html_path is not None else _start_meshcat()
     meshcat.Delete()
     sc = build_scene(scene, meshcat=meshcat)
+    if footsteps is not None:
+        g = motion.body.geometry or body_geometry(motion.body.subject, motion.body.table)
+        draw_footprints(meshcat, footsteps, g.foot_length_m, g.foot_width_m)
     context, plant_context = sc.context, sc.plant_context
     q = sc.columns.to_q(motion.columns, sc.q_standing)
     load = motion.load

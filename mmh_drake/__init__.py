@@ -37,6 +37,10 @@ _EXPORTS = {
     "gait_parameters": "planning.gait", "plan_footsteps": "planning.gait", "FootstepPlan": "planning.gait",
     "feet_in_contact": "planning.gait", "write_footprints": "io.footprints_files",
     "read_footprints": "io.footprints_files",
+    # step and carry (per-frame IK)
+    "plan_walking_task": "planning.carry_path", "WalkingTaskPlan": "planning.carry_path",
+    "plan_walk": "planning.walk_path", "WalkPath": "planning.walk_path", "WalkingSolution": "simulation.walking",
+    "stance_moment_peaks": "dynamics.stance", "plot_stance_moments": "plots.stance",
     # visualization and figures
     "animate_motion": "viz.meshcat", "show_posture": "viz.meshcat", "StartMeshcat": "viz.meshcat",
     "plot_joint_angles": "plots.joint_angles", "plot_kinetics": "plots.kinetics",

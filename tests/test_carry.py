@@ -77,6 +77,14 @@ def check_walk(result):
             assert min(pts[(side, n)][k:j + 1, 2].min() for n in SOLE_POINTS) < TOUCH_M
             k = j + 1
     assert slide < SLIDE_TOL_M, f"a stance foot slides {slide * 1e3:.2f} mm"
+    # The swing foot clears the floor: at mid-swing its heel and toe are at least 1 cm up
+    # (normal minimum toe clearance is 1-2 cm).
+    t = motion.time_s
+    clearance = []
+    for (a, b), f in zip(walking.plan.footsteps.swing_intervals_s(), walking.plan.footsteps.steps_taken):
+        k = int(np.argmin(np.abs(t - 0.5 * (a + b))))
+        clearance.append(min(pts[(f.foot, "toe")][k, 2], pts[(f.foot, "heel")][k, 2]))
+    assert min(clearance) > 0.01, clearance
     # The pelvis rises and falls by 2 to 6 cm per step (measured on the solved motion).
     z = motion.position("pelvis_z")
     exc = walking.walk.excursions_m(motion.time_s, z)
@@ -86,7 +94,7 @@ def check_walk(result):
     ahead = result.path.p_WBox[walk, 0] - motion.position("pelvis_x")[walk]
     assert np.all(ahead > 0.5 * result.task.load.size_m[0]), ahead.min()
     assert min(r.min_clearance_m for r in result.reports) > result.task.clearance_m - 1e-3
-    return {"slide_m": slide, "lowest_m": lowest, "excursions_m": exc}
+    return {"slide_m": slide, "lowest_m": lowest, "excursions_m": exc, "toe_clearance_m": min(clearance)}
 
 
 @pytest.fixture(scope="module")

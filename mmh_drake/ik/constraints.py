@@ -86,16 +86,19 @@ def add_point_constraints(prog, q, plant, plant_context, frames: Mapping[str, st
     return out
 
 
-def set_swing_foot(bindings: Mapping[str, object], side: str, p_ankle_W, y_m: float, floor_z_m: float) -> None:
+def set_swing_foot(bindings: Mapping[str, object], side: str, p_ankle_W, y_m: float, floor_z_m: float,
+                   clearance_z_m: float | None = None) -> None:
     """A swing foot: its ankle at ``p_ankle_W`` (m, W; binding ``foot_<side>.ankle`` of
-    :func:`add_point_constraints`), heel and toe on the line y = ``y_m`` (no yaw), every sole
-    point above the floor; its pitch and roll are left to the posture cost (the ankle
-    stays near neutral instead of following a prescribed foot angle)."""
+    :func:`add_point_constraints`), heel and toe on the line y = ``y_m`` (no yaw), heel and
+    toe at least at ``clearance_z_m`` (default the floor) and the sole edge above the floor;
+    its pitch and roll are left to the posture cost (the ankle stays near neutral instead of
+    following a prescribed foot angle)."""
+    lift = floor_z_m if clearance_z_m is None else max(floor_z_m, clearance_z_m)
     inf = np.inf
     p = np.asarray(p_ankle_W, float)
     bindings[f"foot_{side}.ankle"].evaluator().set_bounds(p, p)
-    bindings[f"foot_{side}.heel"].evaluator().set_bounds(np.array([-inf, y_m, floor_z_m]), np.array([inf, y_m, inf]))
-    bindings[f"foot_{side}.toe"].evaluator().set_bounds(np.array([-inf, y_m, floor_z_m]), np.array([inf, y_m, inf]))
+    bindings[f"foot_{side}.heel"].evaluator().set_bounds(np.array([-inf, y_m, lift]), np.array([inf, y_m, inf]))
+    bindings[f"foot_{side}.toe"].evaluator().set_bounds(np.array([-inf, y_m, lift]), np.array([inf, y_m, inf]))
     bindings[f"foot_{side}.sole_lateral"].evaluator().set_bounds(np.array([-inf, -inf, floor_z_m]),
                                                                  np.full(3, inf))
 

@@ -73,6 +73,9 @@ PELVIS_TILT_LIMIT_RAD = math.pi / 2
 #: pairs are close at once (the sum of penalties is bounded).
 INFLUENCE_OFFSET_M = 0.1
 PELVIS_TRANSLATION = PELVIS_POSITION_NAMES[3:]
+#: Least toe (and heel) clearance of a swing foot (m) where the walk plan lifts it that high:
+#: about the minimum toe clearance of normal walking, 1-2 cm (Winter 1992).
+SWING_CLEARANCE_M = 0.015
 
 
 class FrameIK:
@@ -135,8 +138,10 @@ class FrameIK:
     def set_feet(self, targets, swing: dict | None = None) -> None:
         """Hold the feet in contact at ``targets`` ({side: {point: p_W}} for the points of
         :data:`~mmh_drake.ik.constraints.FOOT_POINT_MASKS`, m) from the next solve on, and
-        put a swinging foot's ankle at ``swing[side]`` (m, W) with its sole above the floor
-        (:func:`~mmh_drake.ik.constraints.set_swing_foot`)."""
+        put a swinging foot's ankle at ``swing[side]`` (m, W) with its heel and toe at least
+        :data:`SWING_CLEARANCE_M` above the floor, or as high as ``targets[side]``'s lowest
+        of heel and toe where the plan has them lower (near toe off and heel strike;
+        :func:`~mmh_drake.ik.constraints.set_swing_foot`)."""
         swing = swing or {}
         set_foot_targets(self.bindings, {s: p for s, p in targets.items() if s not in swing})
         for s in targets:
@@ -144,7 +149,8 @@ class FrameIK:
                 release_point(self.bindings, f"foot_{s}.ankle")
         for s, p_ankle in swing.items():
             set_swing_foot(self.bindings, s, p_ankle, float(targets[s]["heel"][1]),
-                           self.task.workstation.floor_height_m)
+                           self.task.workstation.floor_height_m,
+                           min(float(targets[s]["heel"][2]), float(targets[s]["toe"][2]), SWING_CLEARANCE_M))
 
     def set_pelvis_position(self, p_WPelvis=None) -> None:
         """Hold the pelvis origin at ``p_WPelvis`` (m, W), or free it (None)."""

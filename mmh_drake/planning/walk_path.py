@@ -37,8 +37,13 @@ the rockers the stance foot is flat from the end of loading response to heel ris
 the first half of single support) and fixed throughout.
 
 Swing: from the pose at toe off to the pose at heel strike, translation and pitch along the
-minimum-jerk profile s(tau), plus a lift of :data:`SWING_LIFT_M` x 16 tau^2 (1 - tau)^2 so
-that the toe clears the floor.
+minimum-jerk profile s(tau), plus a lift of :data:`SWING_LIFT_M` x 16 tau^2 (1 - tau)^2, and
+lifted further (smoothly, :func:`plan_walk`) wherever the leg could not reach the planned
+ankle from the pelvis path -- early swing, while the foot is still behind. The IK holds only
+the swing foot's ankle on this path and its heel and toe on the line of progression above the
+floor (:func:`mmh_drake.ik.constraints.set_swing_foot`); the foot's pitch is left to the
+posture cost, since a prescribed swing-foot angle drove the ankle into its dorsiflexion limit.
+The toe clearance is measured on the solved motion.
 
 Pelvis: cubic splines (the original's choice, dissertation section 3.1.2.5)
 ---------------------------------------------------------------------------
@@ -57,7 +62,8 @@ middle of each single support, the middle of each double support and the end:
   where the walk starts; then every knot is lowered where needed until the legs reach the
   planned feet with the knees flexed at least :data:`MIN_KNEE_FLEXION_RAD` at every instant
   (hip joint centres level with the pelvis origin, :attr:`BodyGeometry.hip_half_width_m`
-  to each side).
+  to each side), keeping each step's rise and fall between :data:`PELVIS_EXCURSION_MIN_M`
+  and :data:`PELVIS_EXCURSION_MAX_M`.
 
 Balance with the per-frame IK: the pelvis path carries it. A static CoM-over-the-stance-foot
 constraint is wrong for walking (the CoM passes over the stance foot only at mid-stance and

@@ -55,7 +55,8 @@ def check_walk(result):
     lowest = min(p[:, 2].min() for p in pts.values())
     assert lowest > -SLIDE_TOL_M, f"a sole point {lowest * 1e3:.2f} mm below the floor"
     # Stance feet do not slide: over each stretch of contact on one footprint, every sole
-    # point touching the floor stays where it touched it (the foot may roll about it).
+    # point touching the floor stays where it touched it horizontally (the foot may roll
+    # about it; a point that leaves or reaches the floor moves up or down, not along it).
     contact = motion.foot_contact
     slide = 0.0
     for i, side in enumerate("rl"):
@@ -72,7 +73,7 @@ def check_walk(result):
                 touching = p[:, 2] < TOUCH_M
                 if touching.sum() > 1:
                     first = p[np.flatnonzero(touching)[0]]
-                    slide = max(slide, float(np.max(np.linalg.norm(p[touching] - first, axis=1))))
+                    slide = max(slide, float(np.max(np.linalg.norm(p[touching, :2] - first[:2], axis=1))))
             # Something touches the floor whenever the foot is in contact.
             assert min(pts[(side, n)][k:j + 1, 2].min() for n in SOLE_POINTS) < TOUCH_M
             k = j + 1

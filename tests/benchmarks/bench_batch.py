@@ -6,7 +6,7 @@ Run from the repository root (CPU-heavy: use ``nice`` on a shared machine)::
     python tests/benchmarks/bench_batch.py --ranges lift twist     # without the step conditions
     python tests/benchmarks/bench_batch.py --subjects 4 --workers 2  # a quick look
     python tests/benchmarks/bench_batch.py --method trajopt --workers 2
-    python tests/benchmarks/bench_batch.py --json batch.json
+    python tests/benchmarks/bench_batch.py --json batch.json --keep results/bench_batch   # then analyze them
 
 For each worker count, a fresh batch folder (a temporary one) and the same code path as the
 command (:func:`mmh_drake.experiments.runner.run_batch`: a dask LocalCluster of single-threaded
@@ -37,11 +37,14 @@ from mmh_drake.io.experiment_files import read_trial_summary
 from mmh_drake.tasks.schema import Method
 
 
-def bench(experiment, trials, workers: int) -> dict:
+def bench(experiment, trials, workers: int, keep: Path | None = None) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "batch" if keep is None else keep / f"workers{workers}"
+        if out.exists():
+            raise SystemExit(f"{out} exists: a benchmark starts from an empty batch folder")
         load_before = os.getloadavg()
         t0 = time.perf_counter()
-        result = run_batch(experiment, Path(tmp) / "batch", workers=workers, progress=True, trials=trials)
+        result = run_batch(experiment, out, workers=workers, progress=True, trials=trials)
         wall = time.perf_counter() - t0
         load_after = os.getloadavg()
         steps = []
@@ -50,11 +53,12 @@ def bench(experiment, trials, workers: int) -> dict:
             steps.append({"range": t.levels.get("range", ""), "wall_time_s": s["row"]["wall_time_s"],
                           **s.get("timings_s", {})})
     table = result.table
-    reasons = Counter(r.split(" (allowed")[0][:90] for r in table.loc[~table["success"], "reason"])
+    failed = table.loc[~table["success"]]
+    reasons = Counter(f"{g}: {r.split(' (allowed')[0][:90]}" for g, r in zip(failed["task"], failed["reason"]))
     per_step = pd.DataFrame(steps).groupby("range").mean(numeric_only=True).round(3).to_dict(orient="index")
     return {"workers": workers, "trials": len(trials), "wall_s": wall, "trials_per_s": len(trials) / wall,
             "succeeded": int(table["success"].sum()), "failed": len(result.failed),
-            "failure_reasons": dict(reasons.most_common(5)), "mean_s_per_trial_by_range": per_step,
+            "failure_reasons": dict(reasons.most_common(12)), "mean_s_per_trial_by_range": per_step,
             "sum_trial_s": float(pd.DataFrame(steps)["wall_time_s"].sum()),
             "load_before": load_before, "load_after": load_after}
 
@@ -67,6 +71,7 @@ def main() -> None:
     ap.add_argument("--method", choices=[m.value for m in Method], help="override the experiment's method")
     ap.add_argument("--workers", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--json", type=Path)
+    ap.add_argument("--keep", type=Path, help="keep each run's batch folder as KEEP/workers<N> (for analyze)")
     args = ap.parse_args()
     experiment = load_experiment(args.experiment)
     if args.method:
@@ -78,7 +83,7 @@ def main() -> None:
         trials = [t for t in trials if t.subject in args.subjects]
     print(f"{experiment.name}: {len(trials)} trials, method {experiment.method.value}, "
           f"{os.cpu_count()} CPUs, OPENBLAS_CORETYPE={os.environ.get('OPENBLAS_CORETYPE', '')!r}")
-    rows = [bench(experiment, trials, w) for w in args.workers]
+    rows = [bench(experiment, trials, w, args.keep) for w in args.workers]
     print("\n| workers | trials | succeeded | failed | wall s | trials/s | sum of trial s | load before / after |")
     print("|---|---|---|---|---|---|---|---|")
     for r in rows:

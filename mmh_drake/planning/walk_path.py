@@ -29,12 +29,12 @@ leaves flat. The point the foot rolls about never moves while
 the foot is in contact (no sliding), and no sole point goes below the floor.
 
 Why the feet roll instead of standing flat through stance (the issue asks for "stance foot
-flat"): at the step length of Bruderlin & Calvert's formula the stance leg leans about
-26 deg at toe off; a flat foot then needs about that much ankle dorsiflexion, beyond the
-20 deg range of motion (AAOS 1965, :mod:`mmh_drake.body.joints`), and the pelvis would have
-to drop about 12 cm at every double support instead of the 4-5 cm of normal walking. With
-the rockers the stance foot is flat from the end of loading response to heel rise (about
-the first half of single support) and fixed throughout.
+flat"): at toe off the trailing ankle is about 0.5 m behind the hips (default subject, the
+formula's 0.74 m steps); a flat foot there is within the leg's reach only with the pelvis
+about 17 cm below standing height and the shank leaning about 40 deg over the foot, twice the
+ankle's 20 deg dorsiflexion range (AAOS 1965, :mod:`mmh_drake.body.joints`). With the
+rockers the stance foot is flat from the end of loading response until the hip passes over
+its ankle, and the point it rolls about is fixed throughout.
 
 Swing: from the pose at toe off to the pose at heel strike, translation and pitch along the
 minimum-jerk profile s(tau), plus a lift of :data:`SWING_LIFT_M` x 16 tau^2 (1 - tau)^2, and

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from pydrake.multibody.tree import JacobianWrtVariable
 
+from mmh_drake.body.geometry import body_geometry
 from mmh_drake.body.joints import CSV_POSITION_COLUMNS
 from mmh_drake.dynamics.analyze import analyze_motion
 from mmh_drake.dynamics.inverse_dynamics import KineticsModel
@@ -18,7 +19,8 @@ from mmh_drake.errors import TaskFileError
 from mmh_drake.io.footprints_files import footprint_array, read_footprints
 from mmh_drake.io.simulation_files import write_outputs
 from mmh_drake.motion.columns import unwrap_pelvis_angles
-from mmh_drake.planning.walk_path import SOLE_POINTS
+from mmh_drake.planning.gait import plan_footsteps
+from mmh_drake.planning.walk_path import SOLE_POINTS, plan_walk
 from mmh_drake.simulation.simulate import simulate_task
 from mmh_drake.tasks.loader import load_task
 from mmh_drake.tasks.variants import vary_task
@@ -250,3 +252,37 @@ def test_trajopt_refuses_walking_tasks(tmp_path):
 @pytest.mark.parametrize("task", WALKING_TASKS)
 def test_all_subjects_walk(task, subject):
     check_walk(simulate_task(load_task(task, subject)))
+
+
+def _standing_points(g):
+    """The standing sole points and ankles of a geometry's feet, from its dimensions alone."""
+    out = {}
+    for side, sign in (("r", -1.0), ("l", 1.0)):
+        y = sign * g.hip_half_width_m
+        a = g.heel_behind_ankle_m
+        out[side] = {"heel": np.array([0.0, y, 0.0]), "toe": np.array([g.foot_length_m, y, 0.0]),
+                     "sole_lateral": np.array([a, y + sign * 0.5 * g.foot_width_m, 0.0]),
+                     "sole_medial": np.array([a, y - sign * 0.5 * g.foot_width_m, 0.0]),
+                     "ankle": np.array([a, y, g.ankle_height_m])}
+    return out
+
+
+def test_pelvis_path_of_a_long_walk():
+    """The original's pelvis: nearly constant forward speed in steady walking, highest in
+    single support, lowest in double support, rising and falling 2-6 cm per step."""
+    g = body_geometry(load_task("default").subject)
+    plan = plan_footsteps(6.0, 1.75, 1.3, 0.0, half_step_width_m=g.hip_half_width_m)
+    walk = plan_walk(plan, _standing_points(g), g.p_WPelvis_standing, thigh_m=g.segments["thigh"].length_m,
+                     shank_m=g.segments["shank"].length_m, hip_half_width_m=g.hip_half_width_m)
+    hs = plan.heel_strike_times_s
+    t = np.linspace(hs[1], hs[4], 600)  # three steady steps, away from the start and the end
+    v = walk.pelvis_position(t, 1)[:, 0]
+    assert np.all(np.abs(v / plan.gait.speed_m_per_s - 1.0) < 0.05), (v.min(), v.max())
+    z = walk.pelvis_position(t)[:, 2]
+    ds = plan.double_support_intervals_s()
+    in_ds = np.any((t[:, None] >= ds[:, 0]) & (t[:, None] <= ds[:, 1]), axis=1)
+    for a, b in zip(hs[1:4], hs[2:5]):  # each step period: heel strike to heel strike
+        k = (t >= a) & (t < b)
+        assert in_ds[k][np.argmin(z[k])] and not in_ds[k][np.argmax(z[k])]
+    exc = walk.excursions_m()
+    assert np.all((exc >= 0.02) & (exc <= 0.06)), exc

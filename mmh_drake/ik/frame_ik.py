@@ -112,7 +112,9 @@ class FrameIK:
         self.bindings.update(add_balance_constraint(prog, self.com[:2], self.corners, task.balance_margin_m))
         self.balance_enforced = True
         self.bindings.update(add_position_bounds(prog, [q[sc.index[n]] for n in PELVIS_TRANSLATION], "pelvis_path"))
-        self.bindings.update(add_point_constraints(prog, q, plant, ctx, {f"foot_{s}.ankle": f"ankle_{s}" for s in SIDES}))
+        # Unbounded until a walk swings a foot (set_feet): the swing foot is held by its ankle.
+        ankles = {f"foot_{s}.ankle": f"ankle_{s}" for s in feet_in_contact}
+        self.bindings.update(add_point_constraints(prog, q, plant, ctx, ankles))
         self.weights = np.diag(posture_weights(self.names))
         self.posture_cost = named("posture", prog.AddQuadraticErrorCost(self.weights, sc.q_standing, q))
         self.com_cost = named("com_centring", prog.AddQuadraticErrorCost(COM_WEIGHT * np.eye(2),

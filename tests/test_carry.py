@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from pydrake.multibody.tree import JacobianWrtVariable
 
+from mmh_drake.analysis.niosh_lifting_equation import lift_geometry_from_task
 from mmh_drake.body.geometry import body_geometry
 from mmh_drake.body.joints import CSV_POSITION_COLUMNS
 from mmh_drake.dynamics.analyze import analyze_motion
@@ -286,3 +287,12 @@ def test_pelvis_path_of_a_long_walk():
         assert in_ds[k][np.argmin(z[k])] and not in_ds[k][np.argmax(z[k])]
     exc = walk.excursions_m()
     assert np.all((exc >= 0.02) & (exc <= 0.06)), exc
+
+
+def test_niosh_destination_is_measured_where_the_walk_ends():
+    """The step condition sets the box down one step further, from one step further: its
+    destination H, V and A are the lift's (same box relative to the feet), its origin too."""
+    step, lift = (lift_geometry_from_task(load_task(n)) for n in ("step_slow_20lb", "lift_slow_20lb"))
+    assert step.horizontal_destination_m == pytest.approx(lift.horizontal_destination_m, abs=1e-9)
+    assert step.vertical_destination_m == pytest.approx(lift.vertical_destination_m, abs=1e-9)
+    assert step.horizontal_origin_m == pytest.approx(lift.horizontal_origin_m, abs=1e-9)

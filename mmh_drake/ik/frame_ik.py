@@ -26,8 +26,9 @@ the planned path, so it is reported as ``box_platform_m``, not constrained); ``c
 in contact shrunk by the balance margin.
 
 Walking (step and carry tasks, :mod:`mmh_drake.simulation.walking`) moves things per frame:
-:meth:`FrameIK.set_feet` puts both feet where the walk plan has them (stance foot flat or
-rolling about its fixed heel or toe, swing foot on its path), :meth:`FrameIK.set_pelvis_position`
+:meth:`FrameIK.set_feet` puts the feet where the walk plan has them (stance foot flat or
+rolling about its fixed heel or toe; the swing foot's ankle on its path, heel and toe clear
+of the floor), :meth:`FrameIK.set_pelvis_position`
 holds the pelvis on the gait plan's path (``pelvis_path``), and :meth:`FrameIK.set_support`
 applies the static balance constraint only while both feet stand still (lift, set-down):
 while walking the pelvis path carries the balance (see :mod:`mmh_drake.planning.walk_path`)

@@ -7,9 +7,10 @@ paths and the footsteps; the frames are solved in time order with one
 1. lift frames: both feet flat where they stand, static balance over both feet, the
    nominal posture blending from the pickup posture to relaxed standing as in a lift;
 2. the walk is planned from the pelvis position the lift ends with
-   (:func:`mmh_drake.planning.walk_path.plan_walk`); walk frames hold both feet where the
+   (:func:`mmh_drake.planning.walk_path.plan_walk`); walk frames hold the feet where the
    walk has them (the stance foot fixed on its footprint, flat or rolling about its heel or
-   toe; the swing foot on its path), the pelvis on the gait plan's path, and the box at the
+   toe; the swing foot's ankle on its path, heel and toe clear of the floor), the pelvis on
+   the gait plan's path, and the box at the
    carrying hold moved with the pelvis. No static balance constraint: the pelvis path
    carries the balance (see :mod:`mmh_drake.planning.walk_path`); the CoM margin over the
    feet in contact is measured and reported. The clearance constraints (box vs shanks,

@@ -50,8 +50,8 @@ _EXPORTS = {
     "FrameIK": "ik.frame_ik", "FrameReport": "ik.report", "FrameOutcome": "ik.report", "IKFrameError": "ik.report",
     "KEY_POSTURES": "ik.postures",
     # whole-lift trajectory optimization
-    "solve_trajopt": "trajopt.solve", "TrajoptResult": "trajopt.solve", "TrajoptSolver": "trajopt.solve",
-    "trajopt_simulation_result": "trajopt.solve", "TrajoptOptions": "trajopt.problem",
+    "solve_trajopt": "trajopt.solve", "TrajoptResult": "trajopt.result", "TrajoptSolver": "trajopt.result",
+    "trajopt_simulation_result": "trajopt.simulation_result", "TrajoptOptions": "trajopt.problem",
     "Method": "tasks.schema", "Technique": "tasks.schema", "STRENGTH_TABLE": "trajopt.strength",
     "StrengthRow": "trajopt.strength", "strength_row": "trajopt.strength",
     # kinetics

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from mmh_drake.body.joints import CSV_POSITION_COLUMNS
+from mmh_drake.body.joints import CSV_POSITION_COLUMNS, JOINT_NAMES
 from mmh_drake.dynamics.inverse_dynamics import KineticsModel
 from mmh_drake.tasks.loader import load_task
 from mmh_drake.trajopt.dynamics import TORQUE_JOINTS
@@ -73,7 +73,10 @@ def test_strength_table_scales_with_body_mass_and_sex(task):
 
 
 def test_strength_table_states_every_rows_source_and_the_knee_is_the_papers_numbers():
-    assert {(r.joint, r.sex) for r in STRENGTH_TABLE} == {(j, s) for j in TORQUE_JOINTS for s in Sex}
+    # A row per right-side (or midline) joint and sex: every joint of the whole-body problem.
+    right = {j for j in JOINT_NAMES if "_l_" not in j}
+    assert {(r.joint, r.sex) for r in STRENGTH_TABLE} == {(j, s) for j in right for s in Sex}
+    assert set(TORQUE_JOINTS) <= right
     for r in STRENGTH_TABLE:
         assert r.source and r.statistic and isinstance(r.verification, Verification)
     # Sarabon et al. 2021 abstract, mid-range knee angle, lower ends of the 95 % CIs (N m/kg).
@@ -280,10 +283,13 @@ def test_cli_simulate_method_trajopt_writes_the_output_folder(tmp_path, capsys):
     assert "trajopt: " in capsys.readouterr().out
 
 
-def test_cli_refuses_trajopt_for_a_twist_before_solving(tmp_path, capsys):
+def test_cli_refuses_a_free_stance_for_a_twist_before_solving(tmp_path, capsys):
+    """Twists go to the whole-body problem, which keeps the task's stance: --free-stance is
+    refused in one line before the long solve, and no folder is left."""
     from mmh_drake.cli.main import main
-    assert main(["simulate", "twist_fast_10lb", "--method", "trajopt", "--no-html", "--out", str(tmp_path / "o")]) == 2
-    assert "not a symmetric lift" in capsys.readouterr().err
+    assert main(["simulate", "twist_fast_10lb", "--method", "trajopt", "--free-stance", "--no-html",
+                 "--out", str(tmp_path / "o")]) == 2
+    assert "--free-stance" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
 
 

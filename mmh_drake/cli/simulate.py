@@ -45,9 +45,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--method", choices=[m.value for m in Method],
                    help="frame-ik: the original's per-frame IK along a planned box path; trajopt: the whole lift as "
                    "one optimal control problem (symmetric lifts so far) (default: the task's [solver] method)")
-    p.add_argument("--knots", type=int, default=TrajoptOptions().knots,
+    p.add_argument("--knots", type=int, default=None,
                    help=f"with --method trajopt: knots of the dynamics and constraints (default "
-                   f"{TrajoptOptions().knots})")
+                   f"{TrajoptOptions().knots} for a symmetric lift, {TrajoptOptions().whole_body_knots} for the "
+                   f"whole-body problem of a twist, whose dynamics also hold midway between knots)")
     p.add_argument("--free-stance", action="store_true",
                    help="with --method trajopt: the optimizer chooses where the feet stand (one forward offset of "
                    "both feet, within +-0.3 m of the task's stance, kept for the whole lift)")
@@ -92,10 +93,13 @@ def run(args) -> int:
 def _trajopt(task, args, posture):
     """The trajectory optimization's SimulationResult; a failed solve stops the run unless
     ``--keep-going`` (its frames are then marked like failed IK frames)."""
-    if not 4 <= args.knots <= 200:
-        raise InputError("--knots", f"{args.knots} is out of range", "4 to 200")
-    trajopt = solve_trajopt(task, TrajoptOptions(knots=args.knots, technique=task.solver.technique,
-                                                  free_stance=args.free_stance),
+    knots = {}
+    if args.knots is not None:
+        if not 4 <= args.knots <= 200:
+            raise InputError("--knots", f"{args.knots} is out of range", "4 to 200")
+        knots = {"knots": args.knots, "whole_body_knots": args.knots}
+    trajopt = solve_trajopt(task, TrajoptOptions(technique=task.solver.technique, free_stance=args.free_stance,
+                                                  **knots),
                             frames=args.frames, initial_posture=posture)
     if not trajopt.success and not (args.keep_going or task.solver.keep_going):
         raise SolverError(trajopt.describe_failure())

@@ -45,10 +45,14 @@ def smooth_derivatives(time_s, values, cutoff_hz: float = DEFAULT_CUTOFF_HZ):
 def rpy_rates_to_angular(rpy, rpy_dt, rpy_ddt):
     """Angular velocity and acceleration in W (arrays (..., 3)) of a frame with orientation
     ``R_WB = Rz(yaw) Ry(pitch) Rx(roll)`` (Drake's ``RollPitchYaw``) from the angles, their
-    rates and second rates (rad, rad/s, rad/s^2), columns roll, pitch, yaw."""
-    r, p, y = np.moveaxis(np.asarray(rpy, float), -1, 0)
-    rd, pd, yd = np.moveaxis(np.asarray(rpy_dt, float), -1, 0)
-    rdd, pdd, ydd = np.moveaxis(np.asarray(rpy_ddt, float), -1, 0)
+    rates and second rates (rad, rad/s, rad/s^2), columns roll, pitch, yaw. Floats, or
+    AutoDiffXd (object arrays, kept as they are: the trajectory optimization's gradients)."""
+    def values(a):
+        a = np.asarray(a)
+        return a if a.dtype == object else a.astype(float)
+    r, p, y = np.moveaxis(values(rpy), -1, 0)
+    rd, pd, yd = np.moveaxis(values(rpy_dt), -1, 0)
+    rdd, pdd, ydd = np.moveaxis(values(rpy_ddt), -1, 0)
     cp, sp, cy, sy = np.cos(p), np.sin(p), np.cos(y), np.sin(y)
     # w = Rz Ry (rd x) + Rz (pd y) + yd z, and its time derivative.
     w = np.stack([cy * cp * rd - sy * pd, sy * cp * rd + cy * pd, -sp * rd + yd], axis=-1)

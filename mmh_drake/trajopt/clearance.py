@@ -21,8 +21,11 @@ task's input and these rows are left out, as before.
 from __future__ import annotations
 
 import numpy as np
+from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
+from pydrake.math import RotationMatrix
 from pydrake.multibody.tree import JacobianWrtVariable
 
+from ..body.joints import SIDES
 from ..scene.builder import Scene
 
 #: Bodies whose collision geometry must clear the box (right side by symmetry).
@@ -103,3 +106,99 @@ class BoxClearance:
         W = plant.world_frame()
         return plant.CalcJacobianTranslationalVelocity(sc.plant_context, JacobianWrtVariable.kQDot, body.body_frame(),
                                                        p_BC, W, W)
+
+
+#: Bodies that must clear the box in a lift that is not symmetric (both sides).
+CLEARANCE_BODIES_3D = ("pelvis", "trunk") + tuple(f"{b}_{s}" for b in ("thigh", "shank") for s in SIDES)
+#: Bodies that must clear the platforms (both sides).
+PLATFORM_BODIES_3D = ("pelvis", "trunk") + tuple(f"{b}_{s}" for b in ("upper_arm", "forearm", "thigh", "shank")
+                                                 for s in SIDES)
+
+
+class BoxPoseClearance:
+    """Signed distances (m) of the box at a given pose (centre x, y, z in W, yaw) to both
+    sides' bodies (:data:`CLEARANCE_BODIES_3D`) and the platforms, and of
+    :data:`PLATFORM_BODIES_3D` to the platforms, for the whole-body problem, where the box
+    pose is a decision variable. :meth:`rows` takes (q, box pose) as floats or AutoDiffXd
+    and chains the analytic gradients: ``dd = n_BA_W . (dp_Ca - dp_Cb)`` with a box
+    witness point moving as ``dp_C = dp_box + (e_z x (p_C - p_box)) dyaw``."""
+
+    def __init__(self, scene: Scene):
+        self.scene = sc = scene
+        plant = sc.plant
+        self.inspector = sc.scene_graph.model_inspector()
+        self.pairs, self.pair_names, self.kind = [], [], []
+        box = sc.box_geometry
+        for name in CLEARANCE_BODIES_3D:
+            for g in plant.GetCollisionGeometriesForBody(plant.GetBodyByName(name, sc.instance)):
+                self._add(box, g, f"box-{name}", "box-body")
+        for k, p in enumerate(sc.platform_geometries):
+            platform = "platform" if k == 0 else f"platform_{k}"
+            self._add(box, p, f"box-{platform}", "box-platform")
+            for name in PLATFORM_BODIES_3D:
+                for g in plant.GetCollisionGeometriesForBody(plant.GetBodyByName(name, sc.instance)):
+                    self._add(g, p, f"{name}-{platform}", "body-platform")
+        self.kind = tuple(self.kind)
+        self.nq = plant.num_positions()
+
+    def _add(self, a, b, name: str, kind: str) -> None:
+        self.pairs.append((a, b))
+        self.pair_names.append(name)
+        self.kind.append(kind)
+
+    def lower_bounds(self, clearance_m: float, margin_m: float, last: bool) -> np.ndarray:
+        """Row bounds: box-body >= clearance + margin; box-platform >= 0 except at the last
+        knot (the box is set down on it); body-platform >= clearance (m)."""
+        out = []
+        for kind in self.kind:
+            if kind == "box-body":
+                out.append(clearance_m + margin_m)
+            elif kind == "box-platform":
+                out.append(-np.inf if last else 0.0)
+            else:
+                out.append(clearance_m)
+        return np.array(out)
+
+    def evaluate(self, q, box) -> tuple[np.ndarray, np.ndarray]:
+        """(d (k,), dd/d(q, box) (k, nq + 4)) at worker positions q and box pose (x, y, z, yaw)."""
+        sc, plant, ctx = self.scene, self.scene.plant, self.scene.plant_context
+        plant.SetPositions(ctx, q)
+        sc.set_box_pose(box[:3], box[3])
+        query = sc.scene_graph.get_query_output_port().Eval(sc.scene_graph.GetMyContextFromRoot(sc.context))
+        d = np.zeros(len(self.pairs))
+        J = np.zeros((len(self.pairs), self.nq + 4))
+        p_box = np.asarray(box[:3], float)
+        R_WBox = RotationMatrix.MakeZRotation(float(box[3]))
+        for i, (a, b) in enumerate(self.pairs):
+            sd = query.ComputeSignedDistancePairClosestPoints(a, b)
+            d[i] = sd.distance
+            J_A = self._point_jacobian(sd.id_A, sd.p_ACa, p_box, R_WBox)
+            J_B = self._point_jacobian(sd.id_B, sd.p_BCb, p_box, R_WBox)
+            J[i] = sd.nhat_BA_W @ (J_A - J_B)
+        return d, J
+
+    def rows(self, x):
+        """The distances for Drake: x = (q, box pose), floats or AutoDiffXd."""
+        if x.dtype != object:
+            return self.evaluate(x[:self.nq], x[self.nq:])[0]
+        xv = ExtractValue(x).reshape(-1)
+        d, J = self.evaluate(xv[:self.nq], xv[self.nq:])
+        return InitializeAutoDiff(d, J @ ExtractGradient(x)).reshape(-1)
+
+    def _point_jacobian(self, geometry_id, p_GC, p_box, R_WBox):
+        """d p_WC / d (q, box) (3, nq + 4) of a witness point C given in geometry G."""
+        sc, plant = self.scene, self.scene.plant
+        J = np.zeros((3, self.nq + 4))
+        if geometry_id == sc.box_geometry:
+            p_WC = p_box + R_WBox.matrix() @ np.asarray(p_GC)
+            J[:, self.nq:self.nq + 3] = np.eye(3)
+            J[:, self.nq + 3] = np.cross([0.0, 0.0, 1.0], p_WC - p_box)
+            return J
+        body = plant.GetBodyFromFrameId(self.inspector.GetFrameId(geometry_id))
+        if body.index() == plant.world_body().index():
+            return J
+        p_BC = self.inspector.GetPoseInFrame(geometry_id) @ np.asarray(p_GC)
+        W = plant.world_frame()
+        J[:, :self.nq] = plant.CalcJacobianTranslationalVelocity(sc.plant_context, JacobianWrtVariable.kQDot,
+                                                                 body.body_frame(), p_BC, W, W)
+        return J

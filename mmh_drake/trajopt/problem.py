@@ -99,7 +99,10 @@ class TrajoptOptions:
     :data:`ACCELERATION_WEIGHT`; ``free_stance`` lets the optimizer choose where the feet
     stand (forward offset within +-``stance_range_m`` of the task's stance; off by
     default: the task's stance is an input of the original conditions, whose box
-    positions, like NIOSH's horizontal distance, are measured from the feet)."""
+    positions, like NIOSH's horizontal distance, are measured from the feet);
+    ``whole_body_knots`` the knots of the whole-body problem (any lift that is not
+    symmetric, :mod:`mmh_drake.trajopt.whole_body`), whose dynamics are imposed at the
+    knots and the midpoints between them."""
 
     knots: int = 25
     control_points: int = 10
@@ -110,6 +113,7 @@ class TrajoptOptions:
     technique: Technique = Technique.FREE
     free_stance: bool = False
     stance_range_m: float = STANCE_RANGE_M
+    whole_body_knots: int = 12
 
 
 @dataclass(frozen=True)
@@ -303,12 +307,17 @@ class SagittalLiftProblem:
         return z if self.stance is None else np.concatenate([z, self.stance])
 
 
+def is_symmetric_lift(task: Task) -> bool:
+    """A lift whose box starts and ends on the midline without a twist: a sagittal motion."""
+    return (task.kind == "lift" and task.twist_deg == 0.0 and task.start_box_position_m[1] == 0.0
+            and task.end_box_position_m[1] == 0.0)
+
+
 def check_symmetric_lift(task: Task) -> None:
-    """Refuse (InputError) a task that is not a symmetric sagittal lift: trajopt's only kind so far."""
-    symmetric = (task.kind == "lift" and task.twist_deg == 0.0 and task.start_box_position_m[1] == 0.0
-                 and task.end_box_position_m[1] == 0.0)
-    if not symmetric:
-        raise InputError("task", f"{task.name} is not a symmetric lift", "trajopt handles symmetric lifts so far")
+    """Refuse (InputError) a task that is not a symmetric sagittal lift: what this problem models."""
+    if not is_symmetric_lift(task):
+        raise InputError("task", f"{task.name} is not a symmetric lift",
+                         "the sagittal problem takes symmetric lifts (the whole-body problem the others)")
 
 
 def coordinate_bounds() -> tuple[np.ndarray, np.ndarray]:

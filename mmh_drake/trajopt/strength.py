@@ -31,7 +31,12 @@ Sources, statistic and why
   extension CI 1.74-2.16 N m/kg men, 1.40-1.64 women) but the age bound of that group was
   not verified; the packaged subjects are 21-29 years old.
 
-Only the sagittal joints of :mod:`mmh_drake.trajopt.dynamics` are limited.
+* Lumbar bending and rotation, hip adduction and rotation, ankle inversion, shoulder
+  rotation, PROVISIONAL: round figures of the same kind (the whole-body problem needs a
+  limit for every joint); the trunk's lateral and axial strengths are set well below its
+  flexion, as the trunk literature's order of magnitude has them.
+
+Left-side joints use the right side's row (:func:`strength_row` maps ``_l_`` to ``_r_``).
 """
 
 from __future__ import annotations
@@ -80,6 +85,13 @@ _MALE_PROVISIONAL = {  # joint: (positive, negative) N m/kg, see the module docs
     "shoulder_r_flexion": (0.8, 1.0),  # flexion / extension
     "shoulder_r_abduction": (0.8, 1.0),  # = shoulder flexion / extension (assumed)
     "elbow_r_flexion": (0.85, 0.6),  # flexion / extension
+    # Lateral and axial joints (the whole-body problem; a symmetric lift hardly loads them):
+    "lumbar_bending": (1.3, 1.3),  # lateral bending right / left
+    "lumbar_rotation": (0.8, 0.8),  # axial rotation
+    "hip_r_adduction": (1.3, 1.3),  # adduction / abduction
+    "hip_r_rotation": (0.6, 0.6),  # internal / external rotation
+    "ankle_r_inversion": (0.35, 0.3),  # inversion / eversion
+    "shoulder_r_rotation": (0.45, 0.45),  # internal / external rotation
 }
 _LOWER_CI = "lower end of the pooled 95 % CI of the mean, mid-range knee angle, healthy adults"
 
@@ -118,7 +130,8 @@ class JointStrength:
 
 
 def strength_row(joint: str, sex: Sex) -> StrengthRow:
-    """The table row of ``joint`` (right-side name) for ``sex``."""
+    """The table row of ``joint`` (either side's name) for ``sex``."""
+    joint = joint.replace("_l_", "_r_")
     for row in STRENGTH_TABLE:
         if row.joint == joint and row.sex is sex:
             return row

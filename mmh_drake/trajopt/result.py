@@ -1,0 +1,143 @@
+"""Typed results of a trajectory optimization (either formulation): per-knot reports and the solve's outcome."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import Enum
+
+import numpy as np
+
+from ..ik.report import FrameOutcome
+from ..ik.solvers import SolverStatus
+from ..motion.motion import Motion
+from ..simulation.simulate import SimulationResult
+from ..tasks.schema import Task
+from .problem import TrajoptOptions
+
+
+class TrajoptSolver(Enum):
+    SNOPT = "snopt"
+    IPOPT = "ipopt"
+
+
+@dataclass(frozen=True)
+class KnotReport:
+    """One knot after the solve: ``violated`` (constraint row, amount in its unit) beyond
+    the formulation's row tolerances, worst first; ``torque_ratio`` |tau| / strength at the
+    formulation's torque joints; ``cop_margin_m`` the CoP's distance
+    inside the heel/toe edges; ``min_clearance_m`` the smallest box-body distance."""
+
+    index: int
+    time_s: float
+    violated: tuple[tuple[str, float], ...]
+    torque_ratio: np.ndarray
+    cop_margin_m: float
+    min_clearance_m: float
+
+    @property
+    def success(self) -> bool:
+        return not self.violated
+
+
+@dataclass(frozen=True, eq=False)
+class TrajoptResult:
+    """A solved (or failed) trajectory optimization of one task.
+
+    ``motion`` the spline resampled at the task's frames (source ``MotionSource.TRAJOPT``);
+    ``status`` the solver's verdict;
+    ``knots`` per-knot reports; ``cost_terms`` {name: value}; ``solve_s``, ``build_s``,
+    ``warm_start_s`` times (s); ``evaluations`` how many times the knot functions were
+    evaluated (SNOPT/IPOPT in Drake expose no iteration count); ``z`` the solution's
+    spline values (free, 7); ``min_cop_support_margin_m`` and ``peak_torque_ratio``
+    {joint: peak |tau| / strength} from the independent inverse dynamics of ``motion``."""
+
+    task: Task
+    options: TrajoptOptions
+    solver: TrajoptSolver
+    motion: Motion
+    status: SolverStatus
+    knots: tuple[KnotReport, ...]
+    cost_terms: dict
+    solve_s: float
+    build_s: float
+    warm_start_s: float
+    evaluations: int
+    z: np.ndarray
+    min_cop_support_margin_m: float
+    peak_torque_ratio: dict
+    warm_start: SimulationResult
+    attempts: int = 1
+    #: With a given initial posture (it fixes the first knot): the start grip's distance
+    #: from the task's start handle (m); None without one.
+    initial_grip_offset_m: float | None = None
+    #: Where the feet stand: forward offset (m, W x) of both feet from the task's stance
+    #: (chosen by the optimizer with ``options.free_stance``, else 0).
+    stance_offset_m: float = 0.0
+    #: Column rates (frames, 29) of ``motion`` from the spline itself (rad/s, m/s).
+    v_columns: np.ndarray | None = None
+    #: The formulation solved: "sagittal" (symmetric lifts, reduced coordinates) or
+    #: "whole-body" (:mod:`mmh_drake.trajopt.whole_body`, any lift).
+    formulation: str = "sagittal"
+
+    @property
+    def knots_used(self) -> int:
+        return self.options.whole_body_knots if self.formulation == "whole-body" else self.options.knots
+
+    @property
+    def feasible(self) -> bool:
+        """Every knot row holds by the independent check (:func:`knot_report`)."""
+        return all(k.success for k in self.knots)
+
+    @property
+    def success(self) -> bool:
+        """Solved: the solver succeeded, or SNOPT could not improve the point (INFO 41) and
+        every knot row holds (accepted feasible, optimality not certified, as the per-frame
+        IK does), and the knots are feasible."""
+        return (self.status.success or self.status.cannot_improve) and self.feasible
+
+    @property
+    def violated(self) -> list[tuple[int, str, float]]:
+        """(knot, constraint row, amount) of every violated knot row, worst first."""
+        out = [(k.index, n, a) for k in self.knots for n, a in k.violated]
+        return sorted(out, key=lambda v: -v[2])
+
+    def describe_failure(self) -> str:
+        v = self.violated
+        head = f"trajopt {self.task.name}: {self.status.describe()}"
+        if self.success and not self.status.success:
+            return head + f"; {FrameOutcome.FEASIBLE_UNCERTIFIED.value}"
+        if not v:
+            return head + ("" if self.status.success else "; every knot row holds by the independent check")
+        k, name, amount = v[0]
+        return head + f"; {len(v)} knot row(s) violated, worst {name} at knot {k} by {amount:.3g}"
+
+    def describe(self, worst: int = 3) -> str:
+        """One line for the console: solved (or failed) in how long, at how many knots, the
+        min CoP margin and the peak torque/strength; a failure lists the ``worst`` violated
+        knot rows (constraint, knot, amount)."""
+        o = self.options
+        peak = max(self.peak_torque_ratio, key=self.peak_torque_ratio.get)
+        stance = f", stance offset {self.stance_offset_m:+.3f} m" if o.free_stance else ""
+        tail = (f"{self.knots_used} knots ({self.formulation}), {self.attempts} solve(s){stance}; "
+                f"min CoP margin {self.min_cop_support_margin_m:.3f} m, "
+                f"peak torque/strength {self.peak_torque_ratio[peak]:.2f} ({peak.replace('_r_', '_')})")
+        if self.success:
+            note = "" if self.status.success else f" ({FrameOutcome.FEASIBLE_UNCERTIFIED.value})"
+            return f"trajopt: solved in {self.solve_s:.1f} s{note}, {tail}"
+        rows = "; ".join(f"{n} at knot {k} (t = {self.knots[k].time_s:.2f} s) by {a:.3g}"
+                         for k, n, a in self.violated[:worst])
+        return (f"trajopt: FAILED after {self.solve_s:.1f} s ({self.status.describe()}), {tail}; "
+                + (f"{len(self.violated)} knot row(s) violated, worst: {rows}" if rows else "no knot row violated"))
+
+    def summary(self) -> dict:
+        """The trajopt numbers of ``summary.json``."""
+        return {"method": "trajopt", "trajopt_formulation": self.formulation,
+                "trajopt_solver": self.solver.value, "knots": self.knots_used,
+                "control_points": self.knots_used + 4 if self.formulation == "whole-body" else self.options.control_points,
+                "solve_s": self.solve_s, "build_s": self.build_s,
+                "warm_start_s": self.warm_start_s, "evaluations": self.evaluations, "attempts": self.attempts,
+                "solution_result": self.status.describe(), "cost_terms": self.cost_terms,
+                "min_cop_support_margin_m": self.min_cop_support_margin_m,
+                "peak_torque_ratio": self.peak_torque_ratio, "initial_grip_offset_m": self.initial_grip_offset_m,
+                "free_stance": self.options.free_stance, "stance_offset_m": self.stance_offset_m,
+                "violated_knot_rows": [{"knot": k, "constraint": n, "amount": a} for k, n, a in self.violated]}

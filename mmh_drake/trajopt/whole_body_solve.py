@@ -1,0 +1,165 @@
+"""Solve the whole-body (3D) trajectory optimization of a lift: warm start, solve, sample.
+
+The warm start is the per-frame IK's motion (its q and box pose fitted by the splines);
+the feet's wrenches of each knot start as the least-squares split, inside their contact
+wrench cones, of the ground wrench the warm start's inverse dynamics needs (the closest
+realizable one when it is not), the torques as that inverse dynamics' joint rows.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from pydrake.solvers import SnoptSolver, SolverOptions
+
+from ..body.joints import CSV_POSITION_COLUMNS, JOINT_NAMES
+from ..dynamics.analyze import analyze_motion
+from ..errors import InputError, SolverError
+from ..ik.solvers import SolverStatus
+from ..motion.motion import LoadPath, Motion, MotionSource
+from ..simulation.simulate import simulate_task
+from ..tasks.schema import Task
+from .problem import TrajoptOptions
+from .result import KnotReport, TrajoptResult, TrajoptSolver
+from .whole_body import WholeBodyLiftProblem
+
+#: Frames of the per-frame IK run that gives the warm start (fitted by the splines).
+WARM_START_FRAMES = 25
+#: A row counts as violated beyond these, by the binding's name before the point index:
+#: dynamics rows per body weight / per strength, grips and feet in m, the shoulder law in
+#: rad, clearances in m, the ground cone in N (or N m).
+ROW_TOL = {"dynamics": 1e-5, "grips": 1e-5, "foot": 1e-5, "donders": 1e-5, "listing": 1e-5, "clearance": 1e-4,
+           "ground": 1e-3}
+
+#: SNOPT settings (see :func:`mmh_drake.trajopt.solve._solver` for the tolerances' reasons).
+SNOPT_SETTINGS = {"Major optimality tolerance": 1e-4, "Major feasibility tolerance": 1e-6,
+                  "Major iterations limit": 500, "Iterations limit": 200000}
+
+
+def warm_start(problem: WholeBodyLiftProblem, motion: Motion) -> np.ndarray:
+    """The initial guess (all variables of ``problem.prog``) from a per-frame IK motion of
+    the same task and body."""
+    prog, basis, nq = problem.prog, problem.basis, problem.nq
+    pose = np.column_stack([motion.load.p_WLoad, np.zeros(motion.frames) if motion.load.yaw_rad is None
+                            else motion.load.yaw_rad])
+    values = np.column_stack([motion.q, pose])
+    Z = basis.fit(motion.time_s, values)
+    Z[0, nq:] = problem.Z_start_box
+    Z[-1, nq:] = problem.Z_end_box
+    if problem.initial_q is not None:
+        Z[0, :nq] = problem.initial_q
+    guess = np.zeros(prog.num_vars())
+    prog.SetDecisionVariableValueInVector(problem.Z, Z, guess)
+    B0, B1, B2 = basis.matrices(problem.t_points)
+    for k in range(len(problem.t_points)):
+        q, qd, qdd = B0[k] @ Z[:, :nq], B1[k] @ Z[:, :nq], B2[k] @ Z[:, :nq]
+        box, box_dd = B0[k] @ Z[:, nq:], (B2[k] @ Z[:, nq:])[:3]
+        prog.SetDecisionVariableValueInVector(problem.q[k], q, guess)
+        prog.SetDecisionVariableValueInVector(problem.qd[k], qd, guess)
+        prog.SetDecisionVariableValueInVector(problem.qdd[k], qdd, guess)
+        prog.SetDecisionVariableValueInVector(problem.box[k], box, guess)
+        prog.SetDecisionVariableValueInVector(problem.box_dd[k], box_dd, guess)
+        grf, tau = problem.static_split(q, qd, qdd, box, box_dd)
+        prog.SetDecisionVariableValueInVector(problem.grf[k], grf, guess)
+        prog.SetDecisionVariableValueInVector(problem.tau[k], tau, guess)
+    return guess
+
+
+def solve(problem: WholeBodyLiftProblem, guess: np.ndarray, restarts: int = 2):
+    """SNOPT from ``guess``, restarted from where it stopped up to ``restarts`` times; returns
+    (MathematicalProgramResult, attempts, seconds)."""
+    engine = SnoptSolver()
+    if not engine.available():
+        raise SolverError("solver 'snopt' is not available in this Drake build")
+    opts = SolverOptions()
+    for key, value in SNOPT_SETTINGS.items():
+        opts.SetOption(engine.id(), key, value)
+    t0 = time.perf_counter()
+    result = engine.Solve(problem.prog, guess, opts)
+    attempts = 1
+    while not result.is_success() and attempts <= restarts:
+        result = engine.Solve(problem.prog, result.GetSolution(), opts)
+        attempts += 1
+    return result, attempts, time.perf_counter() - t0
+
+
+def sample_motion(problem: WholeBodyLiftProblem, Z: np.ndarray, frames: int) -> Motion:
+    """The spline solution at ``frames`` uniform times: the worker's q and the box pose."""
+    task, nq = problem.task, problem.nq
+    t = np.linspace(0.0, task.duration_s, frames)
+    B0, _, _ = problem.basis.matrices(t)
+    values = B0 @ Z
+    load = LoadPath(task.load.mass_kg, values[:, nq:nq + 3], values[:, nq + 3], task.load.size_m)
+    return Motion(t, values[:, :nq], problem.scene.body, load, source=MotionSource.TRAJOPT, label=task.name)
+
+
+
+def solve_whole_body(task: Task, options: TrajoptOptions = TrajoptOptions(), frames: int | None = None,
+                     restarts: int = 2, body=None, initial_posture: dict | None = None) -> TrajoptResult:
+    """Trajectory optimization of lift ``task`` (a twist included) by
+    :class:`~mmh_drake.trajopt.whole_body.WholeBodyLiftProblem`, warm started from the
+    per-frame IK; the motion is sampled at ``frames`` (default the task's).
+    ``initial_posture`` ({CSV column: value}) fixes the first knot's posture. Never raises
+    on a failed solve: the result says what failed."""
+    if options.free_stance:
+        raise InputError("--free-stance", f"given for {task.name}", "a free stance for symmetric lifts only")
+    t0 = time.perf_counter()
+    warm = simulate_task(task, frames=WARM_START_FRAMES, keep_going=True, body=body, initial_posture=initial_posture)
+    warm_s = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    initial = None if initial_posture is None else np.array([float(initial_posture.get(c, 0.0))
+                                                             for c in CSV_POSITION_COLUMNS])
+    problem = WholeBodyLiftProblem(task, options, body=warm.motion.body, initial_columns=initial)
+    guess = warm_start(problem, warm.motion)
+    build_s = time.perf_counter() - t0
+    result, attempts, solve_s = solve(problem, guess, restarts)
+    x = result.GetSolution()
+    Z = result.GetSolution(problem.Z)
+    reports = tuple(point_report(problem, c, x) for c in range(len(problem.t_points)))
+    n = task.frames if frames is None else frames
+    motion = sample_motion(problem, Z, n)
+    kin = analyze_motion(motion).table
+    peak = {}
+    for j, st in zip(JOINT_NAMES, problem.strengths):
+        col = kin[f"{j}_moment_Nm"].to_numpy()
+        peak[j] = float(max(np.max(col) / st.positive_Nm, np.max(-col) / st.negative_Nm))
+    costs = {"torque": float(sum(problem.bindings[f"torque_{c}"].evaluator().Eval(result.GetSolution(
+                 problem.tau[c]))[0] for c in range(len(problem.t_points)))),
+             "acceleration": float(problem.bindings["acceleration"].evaluator().Eval(Z.reshape(-1))[0])}
+    t = motion.time_s
+    B0, B1, _ = problem.basis.matrices(t)
+    sc = problem.scene
+    v_columns = sc.columns.to_columns(B1 @ Z[:, :problem.nq])
+    return TrajoptResult(task, options, TrajoptSolver.SNOPT, motion, SolverStatus.of(result), reports, costs,
+                         solve_s, build_s, warm_s, problem.evaluations, Z,
+                         float(np.nanmin(kin["cop_support_margin_m"])), peak, warm, attempts, None, 0.0, v_columns,
+                         "whole-body")
+
+
+def point_report(problem: WholeBodyLiftProblem, c: int, x: np.ndarray) -> KnotReport:
+    """Every constraint of dynamics point c (a knot when c is even) at the solution ``x``
+    (all variables) against its bounds, by evaluating the bindings again."""
+    prog = problem.prog
+    violated = []
+    suffix = f"_{c}"
+    for name, binding in problem.bindings.items():
+        if not name.endswith(suffix) or name.startswith(("spline_", "torque_", "strength_")):
+            continue
+        ev = binding.evaluator()
+        values = ev.Eval(x[prog.FindDecisionVariableIndices(binding.variables())])
+        excess = np.maximum(ev.lower_bound() - values, values - ev.upper_bound())
+        kind = name.split("_")[0].split(".")[0]
+        tol = ROW_TOL.get(kind, 1e-5)
+        worst = int(np.argmax(excess))
+        if excess[worst] > tol:
+            violated.append((f"{name.removesuffix(suffix)}[{worst}]", float(excess[worst])))
+    tau = x[prog.FindDecisionVariableIndices(problem.tau[c])]
+    ratio = np.array([abs(t) / s.limit_for(t) for t, s in zip(tau, problem.strengths)])
+    grf = x[prog.FindDecisionVariableIndices(problem.grf[c])]
+    cop_margin = problem.cop_margin(grf)
+    clearance = problem.bindings[f"clearance_{c}"]
+    d = clearance.evaluator().Eval(x[prog.FindDecisionVariableIndices(clearance.variables())])
+    box_body = [v for v, k in zip(d, problem.clearance.kind) if k == "box-body"]
+    return KnotReport(c, float(problem.t_points[c]), tuple(sorted(violated, key=lambda v: -v[1])), ratio,
+                      float(cop_margin), float(min(box_body)))

@@ -36,13 +36,15 @@ while it held 0.047 m inside at them)
 * ``clearance_<c>``: box vs both thighs, shanks, the pelvis and trunk (>= clearance +
   margin), box vs platform (>= 0, not at the last knot), body vs platform (>= clearance).
 
-* feet flat and fixed (:func:`mmh_drake.ik.constraints.add_foot_constraints` on q[c]) and
-  ``grips_<c>``, each grip at its handle of the box at ``box[c]`` (6 rows): equalities at
-  the knots (as many per coordinate as spline values), within
-  :data:`KINEMATIC_TOLERANCE_M` at the midpoints (without them the resampled motion had
-  grips 5 mm and feet 1 mm off between the knots of twist_slow_20lb at 12 knots);
-  the shoulder law (:func:`mmh_drake.ik.shoulder_law.add_listing_constraints` on q[c]) at
-  the knots.
+* at the knots (equalities: as many per coordinate as spline values): feet flat and
+  fixed (:func:`mmh_drake.ik.constraints.add_foot_constraints` on q[c]), ``grips_<c>`` each
+  grip at its handle of the box at ``box[c]`` (6 rows), the shoulder law
+  (:func:`mmh_drake.ik.shoulder_law.add_listing_constraints` on q[c]). Between knots the
+  splines of hands, box and feet drift apart, by an amount that falls with the knot
+  spacing (on twist_slow_20lb at 12 knots: grips 5 mm, feet 1 mm; the same constraints
+  within 0.5 or 1 mm at the midpoints made SNOPT stop on an ill-conditioned basis, INFO 44;
+  projecting each frame onto them afterwards undid the drift at the knots' frequency and
+  cost 7 cm of CoP margin). The per-frame checks of the resampled motion report it.
 
 Over the whole motion
 ---------------------
@@ -65,7 +67,6 @@ import numpy as np
 from pydrake.autodiffutils import AutoDiffXd, ExtractGradient, ExtractValue, InitializeAutoDiff
 from pydrake.math import RotationMatrix_
 from pydrake.multibody.math import SpatialForce_
-from pydrake.multibody.inverse_kinematics import PositionConstraint
 from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces_
 from pydrake.solvers import MathematicalProgram
 from scipy.linalg import block_diag
@@ -73,7 +74,7 @@ from scipy.optimize import minimize
 
 from ..body.joints import FLOATING_JOINT, JOINT_NAMES, SIDES
 from ..errors import InputError
-from ..ik.constraints import FOOT_POINT_MASKS, add_foot_constraints, foot_targets, named
+from ..ik.constraints import add_foot_constraints, foot_targets
 from ..ik.shoulder_law import add_listing_constraints
 from ..scene.builder import SceneDescription, build_scene
 from ..scene.support import polygon_margin, support_polygon
@@ -87,9 +88,6 @@ from .strength import joint_strengths
 
 #: Task kinds with both feet on the ground throughout (step and carry tasks walk).
 LIFT_KINDS = ("lift", "twist")
-#: How far (m) the grips and the feet may be off at the midpoints between knots (they are
-#: equalities at the knots): the per-frame checks' 1 mm.
-KINEMATIC_TOLERANCE_M = 1e-3
 #: Box pose coordinates appended to q in the spline: centre x, y, z (m, W) and yaw (rad).
 BOX_COORDINATES = ("box_x", "box_y", "box_z", "box_yaw")
 
@@ -182,17 +180,15 @@ class WholeBodyLiftProblem:
                                                                  np.concatenate([q, box]),
                                                                  description=f"clearance_{c}")
             self.bindings[f"torque_{c}"] = prog.AddCost(self._torque_cost(w[c]), tau, description=f"torque_{c}")
-            # Grips and feet: equalities at the knots (as many per coordinate as spline values),
-            # within KINEMATIC_TOLERANCE_M at the midpoints (equalities there too would
-            # over-determine the spline).
-            tol = 0.0 if c % 2 == 0 else KINEMATIC_TOLERANCE_M
-            self.bindings[f"grips_{c}"] = prog.AddConstraint(self._grip_rows, np.full(6, -tol), np.full(6, tol),
+            if c % 2:
+                continue
+            # Knots: the kinematic equalities (as many per coordinate as spline values).
+            self.bindings[f"grips_{c}"] = prog.AddConstraint(self._grip_rows, np.zeros(6), np.zeros(6),
                                                              np.concatenate([q, box]), description=f"grips_{c}")
-            for name, b in self._add_feet(q, targets, tol).items():
+            for name, b in add_foot_constraints(prog, q, plant, ctx, targets).items():
                 self.bindings[f"{name}_{c}"] = b
-            if c % 2 == 0:
-                for name, b in add_listing_constraints(prog, q, index, task.listing_law).items():
-                    self.bindings[f"{name}_{c}"] = b
+            for name, b in add_listing_constraints(prog, q, index, task.listing_law).items():
+                self.bindings[f"{name}_{c}"] = b
         # Acceleration regulariser: sum over coordinates of mean_t (d2/dt2)^2 = z^T kron(G, I) z.
         G = np.kron(self.basis.acceleration_gram(), np.eye(nc))
         z = self.Z.reshape(-1)
@@ -229,25 +225,6 @@ class WholeBodyLiftProblem:
         A = np.hstack([np.eye(m), -np.kron(b_row[rows][None, :], np.eye(m))])
         # Zc flattened row-major is (row 0 all columns, row 1, ...): kron(b, I) matches it.
         self.bindings[name] = self.prog.AddLinearEqualityConstraint(A, np.zeros(m), np.concatenate([var, Zc.reshape(-1)]))
-
-    def _add_feet(self, q, targets, tolerance_m: float) -> dict:
-        """The feet flat and fixed at ``targets`` within ``tolerance_m`` (m): the sole points
-        and coordinates of :data:`~mmh_drake.ik.constraints.FOOT_POINT_MASKS` (with 0, the
-        equalities of :func:`~mmh_drake.ik.constraints.add_foot_constraints`)."""
-        plant, ctx = self.worker_scene.plant, self.worker_scene.plant_context
-        if tolerance_m == 0.0:
-            return add_foot_constraints(self.prog, q, plant, ctx, targets)
-        out = {}
-        for side, points in targets.items():
-            for point, mask in FOOT_POINT_MASKS:
-                p = np.asarray(points[point], float)
-                c = PositionConstraint(plant=plant, frameA=plant.world_frame(),
-                                       p_AQ_lower=np.where(mask, p - tolerance_m, -np.inf),
-                                       p_AQ_upper=np.where(mask, p + tolerance_m, np.inf),
-                                       frameB=plant.GetFrameByName(f"{point}_{side}"), p_BQ=np.zeros(3),
-                                       plant_context=ctx)
-                out[f"foot_{side}.{point}"] = named(f"foot_{side}", self.prog.AddConstraint(c, q))
-        return out
 
     def _torque_cost(self, weight: float):
         pos = np.array([s.positive_Nm for s in self.strengths])

@@ -94,7 +94,6 @@ def sample_motion(problem: WholeBodyLiftProblem, Z: np.ndarray, frames: int) -> 
     return Motion(t, values[:, :nq], problem.scene.body, load, source=MotionSource.TRAJOPT, label=task.name)
 
 
-
 def solve_whole_body(task: Task, options: TrajoptOptions = TrajoptOptions(), frames: int | None = None,
                      restarts: int = 2, body=None, initial_posture: dict | None = None) -> TrajoptResult:
     """Trajectory optimization of lift ``task`` (a twist included) by

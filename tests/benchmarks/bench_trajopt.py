@@ -1,8 +1,10 @@
-"""Benchmark of the trajectory optimization beside the per-frame IK, on the symmetric lifts.
+"""Benchmark of the trajectory optimization beside the per-frame IK, on the symmetric lifts and the twists.
 
 Run from the repository root (CPU-heavy: use ``nice`` on a shared machine)::
 
     python tests/benchmarks/bench_trajopt.py                          # 5 symmetric lifts, 25 and 50 knots
+    python tests/benchmarks/bench_trajopt.py --tasks twist_slow_20lb --knots 12 16
+        # a twist: the whole-body problem (knots = its whole_body_knots)
     python tests/benchmarks/bench_trajopt.py --tasks default --knots 25 --json trajopt.json
     nice -n 10 python tests/benchmarks/bench_trajopt.py --subjects 1 2 3 4 5 6 7 8 9 10 --knots 25
         # the subjects sweep (~15 min on 2 cores): the symmetric original-condition lifts of
@@ -56,7 +58,7 @@ def bench_task(name: str, knots: tuple[int, ...], solver: TrajoptSolver) -> dict
     row = {"task": name, "ik_s": time.perf_counter() - t0, "ik": kinetics_figures(ik.motion), "trajopt": {}}
     for n in knots:
         t0 = time.perf_counter()
-        r = solve_trajopt(task, TrajoptOptions(knots=n), solver, frames=FRAMES)
+        r = solve_trajopt(task, TrajoptOptions(knots=n, whole_body_knots=n), solver, frames=FRAMES)
         row["trajopt"][n] = {"total_s": time.perf_counter() - t0, "solve_s": r.solve_s, "evaluations": r.evaluations,
                              "attempts": r.attempts, "verdict": r.status.describe(), "success": r.success,
                              "violated": r.violated[:3], "peak_torque_ratio": r.peak_torque_ratio,
@@ -72,7 +74,8 @@ def sweep_row(name: str, subject: int, knots: int, solver: TrajoptSolver, free_s
     stance offset, seconds."""
     task = load_task(name, subject_override=subject)
     t0 = time.perf_counter()
-    r = solve_trajopt(task, TrajoptOptions(knots=knots, free_stance=free_stance), solver, frames=FRAMES)
+    r = solve_trajopt(task, TrajoptOptions(knots=knots, whole_body_knots=knots, free_stance=free_stance), solver,
+                      frames=FRAMES)
     worst = max(r.peak_torque_ratio, key=r.peak_torque_ratio.get)
     return {"task": name, "subject": subject, "success": r.success, "verdict": r.status.describe(),
             "total_s": time.perf_counter() - t0, "min_cop_support_margin_m": r.min_cop_support_margin_m,

@@ -159,16 +159,17 @@ def test_a_dask_cluster_runs_the_same_trials_through_the_same_code(batch, tmp_pa
 
 
 def test_a_failed_trial_is_recorded_with_its_reason_and_the_batch_goes_on(tmp_path, capsys):
-    text = SMALL.replace('method = "frame-ik"', 'method = "trajopt"').replace('range = ["lift"]', 'range = ["twist"]') \
+    # trajopt refuses the walking tasks (step) before solving: failed trials, quickly.
+    text = SMALL.replace('method = "frame-ik"', 'method = "trajopt"').replace('range = ["lift"]', 'range = ["step"]') \
         .replace('speed = ["fast", "slow"]', 'speed = ["fast"]').replace("subjects = [4, 8]", "subjects = [4]")
     exp = write(tmp_path / "trajopt_twist.toml", text)
     rc, stdout, err = run(capsys, "batch", exp, "--workers", "1", "--out", tmp_path / "b", "--no-progress")
     assert rc == 0, err
     table = pd.read_parquet(tmp_path / "b" / RESULTS_PARQUET)
     assert len(table) == 4 and not table["success"].any()
-    assert table["reason"].str.contains("not a symmetric lift").all()
+    assert table["reason"].str.contains("it walks").all()
     assert table["rwl_origin_kg"].gt(0).all()  # the task is still rated
-    assert "4 failed" in stdout and "not a symmetric lift" in stdout
+    assert "4 failed" in stdout and "it walks" in stdout
 
 
 @pytest.mark.parametrize("change, field", [

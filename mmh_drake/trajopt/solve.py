@@ -19,7 +19,7 @@ from pydrake.solvers import IpoptSolver, SnoptSolver, SolverOptions
 
 from ..body.joints import CSV_POSITION_COLUMNS, SIDES
 from ..dynamics.analyze import analyze_motion
-from ..errors import SolverError
+from ..errors import InputError, SolverError
 from ..ik.solvers import SolverStatus
 from ..motion.motion import LoadPath, Motion, MotionSource
 from ..simulation.simulate import simulate_task
@@ -54,6 +54,9 @@ def solve_trajopt(task: Task, options: TrajoptOptions = TrajoptOptions(), solver
     (:class:`~mmh_drake.trajopt.problem.SagittalLiftProblem`); any other lift (a twist, a
     box off the midline) by the whole-body problem
     (:func:`mmh_drake.trajopt.whole_body_solve.solve_whole_body`)."""
+    if task.walks:
+        raise InputError("task", f"{task.name} is a {task.kind} task (it walks)",
+                         "trajopt takes lifts and twists so far; frame-ik for step and carry tasks")
     if not is_symmetric_lift(task):
         return solve_whole_body(task, options, frames=frames, restarts=restarts, body=body,
                                 initial_posture=initial_posture)

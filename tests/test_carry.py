@@ -7,6 +7,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pandas as pd
 import pytest
 from pydrake.multibody.tree import JacobianWrtVariable
 
@@ -222,7 +223,11 @@ def test_outputs_footprints_and_gait(carry, tmp_path):
     assert gait["step_length_m"] == pytest.approx(math.sqrt(0.004 * 78.0 * 1.75))
     assert gait["duration_s"] == pytest.approx(carry.time_s[-1])
     assert all(0.02 <= e <= 0.06 for e in gait["pelvis_excursion_per_step_m"])
-    assert "l5s1_compression_N" in summary["peaks"] and "stance_moments.png" in names
+    assert "l5s1_compression_N" in summary["peaks"] and {"stance_moments.png", "stance_moments.csv"} <= names
+    table = pd.read_csv(tmp_path / "out" / "stance_moments.csv")
+    assert np.array_equal(table[["contact_r", "contact_l"]].to_numpy(), carry.motion.foot_contact)
+    kin = pd.read_csv(tmp_path / "out" / "kinetics.csv")
+    assert np.allclose(table["knee_r_flexion_moment_Nm"], kin["knee_r_flexion_moment_Nm"], rtol=1e-5, atol=1e-3)
     # Single-support peaks of the stance legs: both legs stand alone, hip, knee and ankle.
     peaks = gait["single_support_peaks"]
     assert set(peaks) == {"r", "l"} and all(set(p) == {"hip", "knee", "ankle"} for p in peaks.values())

@@ -10,7 +10,8 @@ of the task's box path, :meth:`~mmh_drake.analysis.niosh_lifting_equation.NioshL
 ``joint_angles.png``, ``kinetics.png`` and ``animation.html`` (a self-contained Meshcat
 recording); step and carry tasks add ``footprints.csv`` (:mod:`mmh_drake.io.footprints_files`)
 and the ``gait`` entry of ``summary.json`` (with the stance legs' peak moments) and
-``stance_moments.png`` (:mod:`mmh_drake.plots.stance`).
+``stance_moments.png`` (:mod:`mmh_drake.plots.stance`) with its table ``stance_moments.csv``
+(:mod:`mmh_drake.io.stance_files`).
 """
 
 from __future__ import annotations
@@ -36,6 +37,7 @@ from .frame_positions_files import write_frame_positions
 from .kinetics_files import KINETICS_CSV, KINETICS_PNG, write_kinetics_csv
 from .motion_files import FRAME_OK_COLUMN, time_table, write_motion
 from .output_folder import atomic_output_folder
+from .stance_files import write_stance_table
 
 OUTPUT_FILES = ("joint_angles.csv", "motion.json", "joint_velocities.csv", "box_path.csv", "constraints.csv",
                 "summary.json", "joint_angles.png", "kinetics.csv", "kinetics.png", "animation.html",
@@ -105,6 +107,7 @@ def _write_files(result: SimulationResult, out: Path, html: bool, kinetics: bool
         if result.walking is not None:  # the stance legs' moments of a step or carry
             summary["gait"]["single_support_peaks"] = stance_moment_peaks(kin, result.motion.foot_contact, frame_ok)
             plot_stance_moments(kin, result.motion.foot_contact, put(STANCE_PNG), title=f"{task.name}: stance legs")
+            written.append(write_stance_table(kin, result.motion.foot_contact, out, frame_ok).name)
     put("summary.json").write_text(json.dumps(summary, indent=2, default=json_default) + "\n")
     plot_joint_angles(t, result.q_columns, put("joint_angles.png"), title=f"{task.name}: {task.subject.name}")
     if html:

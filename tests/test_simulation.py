@@ -11,14 +11,18 @@ import sys
 import numpy as np
 import pandas as pd
 import pytest
+from scipy.spatial.transform import Rotation
 
 from mmh_drake.body.anthropometry import Table
 from mmh_drake.body.joints import CSV_POSITION_COLUMNS, JOINT_LIMITS_DEG
+from mmh_drake.body.model import make_whole_body
 from mmh_drake.ik.report import IKFrameError
 from mmh_drake.io.simulation_files import OUTPUT_FILES, write_outputs
 from mmh_drake.resources import list_tasks
+from mmh_drake.motion.columns import PositionColumns
 from mmh_drake.simulation.simulate import simulate_task
 from mmh_drake.tasks.loader import load_task
+from mmh_drake.tasks.schema import ShoulderLawForm
 from mmh_drake.tasks.variants import vary_task
 
 from helpers.independent_checks import CLEARANCE_TOL_M, COM_TOL_M, HAND_TOL_M, LIMIT_TOL_RAD, IndependentCheck, check_motion
@@ -50,11 +54,20 @@ def test_every_frame_succeeds_for_every_subject(name, table):
         # is iterative: exact near contact, ~0.1 mm off at 9 cm, checked by brute force).
         assert np.allclose([r.min_clearance_m for r in result.reports], clearance, atol=5e-4), where
         assert np.allclose([r.com_margin_m for r in result.reports], com, atol=1e-6), where
-        law = task.listing_law
-        for s in ("r", "l"):
-            dep = result.q_columns[:, CSV_POSITION_COLUMNS.index(law.dependent.replace("shoulder_", f"shoulder_{s}_"))]
-            ind = result.q_columns[:, CSV_POSITION_COLUMNS.index(law.independent.replace("shoulder_", f"shoulder_{s}_"))]
-            assert np.abs(dep - law.slope * ind - law.intercept_rad).max() < 1e-6, where
+        # The shoulder law (Listing's plane by default): no torsion of the upper arm about
+        # the hanging arm's axis; rotation vectors of upper_arm in trunk from a separate
+        # plant (scipy's rotation log), projected on the rotation joint's axis.
+        assert task.listing_law.form is ShoulderLawForm.LISTING_PLANE
+        m = make_whole_body(task.subject, task.table)
+        columns = PositionColumns.of_plant(m.plant, m.instance)
+        ctx = m.plant_context(m.create_context())
+        trunk = m.plant.GetFrameByName("trunk")
+        for row in result.q_columns:
+            m.plant.SetPositions(ctx, columns.to_q(row))
+            for s in ("r", "l"):
+                R = m.plant.CalcRelativeTransform(ctx, trunk, m.plant.GetFrameByName(f"upper_arm_{s}")).rotation()
+                axis = m.plant.GetJointByName(f"shoulder_{s}_rotation").revolute_axis()
+                assert abs(Rotation.from_matrix(R.matrix()).as_rotvec() @ axis) < 1e-5, where
 
 
 def _joint_accelerations(result):

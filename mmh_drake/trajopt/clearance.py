@@ -36,6 +36,29 @@ PLATFORM_BODIES = ("pelvis", "trunk", "upper_arm_r", "forearm_r", "thigh_r", "sh
 FOOT_BODIES = ("foot_r",)
 
 
+def _box_and_platform_pairs(sc: Scene, box_bodies, platform_bodies) -> tuple[list, list, list]:
+    """(geometry pairs, names, kinds) of the box with ``box_bodies`` ("box-body") and each
+    platform ("box-platform"), and of ``platform_bodies`` with each platform ("body-platform")."""
+    plant, box = sc.plant, sc.box_geometry
+    pairs, names, kinds = [], [], []
+
+    def add(a, b, name, kind):
+        pairs.append((a, b))
+        names.append(name)
+        kinds.append(kind)
+
+    for name in box_bodies:
+        for g in plant.GetCollisionGeometriesForBody(plant.GetBodyByName(name, sc.instance)):
+            add(box, g, f"box-{name}", "box-body")
+    for k, p in enumerate(sc.platform_geometries):
+        platform = "platform" if k == 0 else f"platform_{k}"
+        add(box, p, f"box-{platform}", "box-platform")
+        for name in platform_bodies:
+            for g in plant.GetCollisionGeometriesForBody(plant.GetBodyByName(name, sc.instance)):
+                add(g, p, f"{name}-{platform}", "body-platform")
+    return pairs, names, kinds
+
+
 class BoxClearance:
     """Signed distances (m) of the box to :data:`CLEARANCE_BODIES` and the platforms, and of
     :data:`PLATFORM_BODIES` to the platforms, at q.
@@ -49,17 +72,8 @@ class BoxClearance:
         self.p_MidBox = np.asarray(p_MidBox, float)
         plant = sc.plant
         self.inspector = sc.scene_graph.model_inspector()
-        self.pairs, self.pair_names, self.kind = [], [], []
+        self.pairs, self.pair_names, self.kind = _box_and_platform_pairs(sc, CLEARANCE_BODIES, PLATFORM_BODIES)
         box = sc.box_geometry
-        for name in CLEARANCE_BODIES:
-            for g in plant.GetCollisionGeometriesForBody(plant.GetBodyByName(name, sc.instance)):
-                self._add(box, g, f"box-{name}", "box-body")
-        for k, p in enumerate(sc.platform_geometries):
-            platform = "platform" if k == 0 else f"platform_{k}"
-            self._add(box, p, f"box-{platform}", "box-platform")
-            for name in PLATFORM_BODIES:
-                for g in plant.GetCollisionGeometriesForBody(plant.GetBodyByName(name, sc.instance)):
-                    self._add(g, p, f"{name}-{platform}", "body-platform")
         for name in FOOT_BODIES if feet else ():
             for g in plant.GetCollisionGeometriesForBody(plant.GetBodyByName(name, sc.instance)):
                 self._add(box, g, f"box-{name}", "box-foot")
@@ -127,24 +141,9 @@ class BoxPoseClearance:
         self.scene = sc = scene
         plant = sc.plant
         self.inspector = sc.scene_graph.model_inspector()
-        self.pairs, self.pair_names, self.kind = [], [], []
-        box = sc.box_geometry
-        for name in CLEARANCE_BODIES_3D:
-            for g in plant.GetCollisionGeometriesForBody(plant.GetBodyByName(name, sc.instance)):
-                self._add(box, g, f"box-{name}", "box-body")
-        for k, p in enumerate(sc.platform_geometries):
-            platform = "platform" if k == 0 else f"platform_{k}"
-            self._add(box, p, f"box-{platform}", "box-platform")
-            for name in PLATFORM_BODIES_3D:
-                for g in plant.GetCollisionGeometriesForBody(plant.GetBodyByName(name, sc.instance)):
-                    self._add(g, p, f"{name}-{platform}", "body-platform")
-        self.kind = tuple(self.kind)
+        pairs, names, kinds = _box_and_platform_pairs(sc, CLEARANCE_BODIES_3D, PLATFORM_BODIES_3D)
+        self.pairs, self.pair_names, self.kind = pairs, names, tuple(kinds)
         self.nq = plant.num_positions()
-
-    def _add(self, a, b, name: str, kind: str) -> None:
-        self.pairs.append((a, b))
-        self.pair_names.append(name)
-        self.kind.append(kind)
 
     def lower_bounds(self, clearance_m: float, margin_m: float, last: bool) -> np.ndarray:
         """Row bounds: box-body >= clearance + margin; box-platform >= 0 except at the last

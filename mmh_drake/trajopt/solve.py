@@ -17,21 +17,19 @@ import time
 import numpy as np
 from pydrake.solvers import IpoptSolver, SnoptSolver, SolverOptions
 
-from ..body.joints import CSV_POSITION_COLUMNS, SIDES
+from ..body.joints import SIDES
 from ..dynamics.analyze import analyze_motion
 from ..errors import InputError, SolverError
 from ..ik.solvers import SolverStatus
 from ..motion.motion import LoadPath, Motion, MotionSource
-from ..simulation.simulate import simulate_task
 from ..tasks.schema import Task
 from .dynamics import TORQUE_JOINTS
 from .problem import SagittalLiftProblem, TrajoptOptions, check_symmetric_lift, is_symmetric_lift
 from .result import KnotReport, TrajoptResult, TrajoptSolver
 from .simulation_result import simulation_result  # noqa: F401 (the public entry point, with solve_trajopt)
+from .warm_start import warm_start_motion
 from .whole_body_solve import solve_whole_body
 
-#: Frames of the per-frame IK run that gives the warm start (it is fitted by the spline).
-WARM_START_FRAMES = 25
 #: A knot row counts as violated beyond these (fraction of the joint's larger strength for
 #: torques, per body weight for the ground rows, m for feet, grips and clearances).
 ROW_TOL = {"torque": 1e-5, "ground": 1e-5, "grip_r": 1e-5, "clearance": 1e-4}
@@ -61,12 +59,8 @@ def solve_trajopt(task: Task, options: TrajoptOptions = TrajoptOptions(), solver
         return solve_whole_body(task, options, frames=frames, restarts=restarts, body=body,
                                 initial_posture=initial_posture)
     check_symmetric_lift(task)
+    warm, warm_s, initial = warm_start_motion(task, body, initial_posture)
     t0 = time.perf_counter()
-    warm = simulate_task(task, frames=WARM_START_FRAMES, keep_going=True, body=body, initial_posture=initial_posture)
-    warm_s = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    initial = None if initial_posture is None else np.array([float(initial_posture.get(c, 0.0))
-                                                             for c in CSV_POSITION_COLUMNS])
     problem = SagittalLiftProblem(task, options, body=warm.motion.body, initial_columns=initial)
     z0 = problem.basis.fit(warm.time_s, problem.coordinates.reduce(warm.q_columns))
     if initial is not None:

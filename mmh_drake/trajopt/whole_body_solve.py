@@ -13,19 +13,17 @@ import time
 import numpy as np
 from pydrake.solvers import SnoptSolver, SolverOptions
 
-from ..body.joints import CSV_POSITION_COLUMNS, JOINT_NAMES
+from ..body.joints import JOINT_NAMES
 from ..dynamics.analyze import analyze_motion
 from ..errors import InputError, SolverError
 from ..ik.solvers import SolverStatus
 from ..motion.motion import LoadPath, Motion, MotionSource
-from ..simulation.simulate import simulate_task
 from ..tasks.schema import Task
 from .problem import TrajoptOptions
 from .result import KnotReport, TrajoptResult, TrajoptSolver
+from .warm_start import warm_start_motion
 from .whole_body import WholeBodyLiftProblem
 
-#: Frames of the per-frame IK run that gives the warm start (fitted by the splines).
-WARM_START_FRAMES = 25
 #: A row counts as violated beyond these, by the binding's name before the point index:
 #: dynamics rows per body weight / per strength, grips and feet in m, the shoulder law in
 #: rad, clearances in m, the ground cone in N (or N m).
@@ -103,12 +101,8 @@ def solve_whole_body(task: Task, options: TrajoptOptions = TrajoptOptions(), fra
     on a failed solve: the result says what failed."""
     if options.free_stance:
         raise InputError("--free-stance", f"given for {task.name}", "a free stance for symmetric lifts only")
+    warm, warm_s, initial = warm_start_motion(task, body, initial_posture)
     t0 = time.perf_counter()
-    warm = simulate_task(task, frames=WARM_START_FRAMES, keep_going=True, body=body, initial_posture=initial_posture)
-    warm_s = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    initial = None if initial_posture is None else np.array([float(initial_posture.get(c, 0.0))
-                                                             for c in CSV_POSITION_COLUMNS])
     problem = WholeBodyLiftProblem(task, options, body=warm.motion.body, initial_columns=initial)
     guess = warm_start(problem, warm.motion)
     build_s = time.perf_counter() - t0

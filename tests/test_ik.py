@@ -14,6 +14,7 @@ from mmh_drake.errors import InputError
 from mmh_drake.ik.frame_ik import FrameIK
 from mmh_drake.ik.postures import KEY_POSTURES
 from mmh_drake.ik.report import IKFrameError
+from mmh_drake.ik.shoulder_law import ListingPlaneConstraintFunction, shoulder_axes
 from mmh_drake.motion.columns import PositionColumns
 from mmh_drake.planning.hand_path import plan_box_path
 from mmh_drake.simulation.simulate import simulate_task
@@ -194,3 +195,31 @@ def test_feet_by_contact_state_single_support():
     margin = task.balance_margin_m - 1e-6
     assert x_lo + margin <= com[0] <= x_hi - margin
     assert y_lo + margin <= com[1] <= y_hi - margin
+
+
+def test_listing_plane_residual_is_zero_where_the_torsion_is_and_its_gradient_is_exact():
+    """The Listing's-plane constraint function (axial vector of R - R^T on the rotation
+    axis) has the sign and zero set of the rotation vector's torsion (scipy's log), and its
+    gradient equals central differences."""
+    rng = np.random.default_rng(7)
+    for side in ("r", "l"):
+        f = ListingPlaneConstraintFunction(side)
+        axes = [np.array(a) for a in shoulder_axes(side)]
+        for _ in range(50):
+            x = rng.uniform([-0.5, -0.3, -1.0], [1.8, 1.2, 1.0])
+            R = np.eye(3)
+            for a, v in zip(axes, x):
+                R = R @ Rotation.from_rotvec(v * a).as_matrix()
+            torsion = Rotation.from_matrix(R).as_rotvec() @ axes[2]
+            value, grad = f.value_and_gradient(x)
+            assert np.sign(value) == np.sign(torsion) or abs(torsion) < 1e-12
+            h = 1e-6
+            fd = [(f.value_and_gradient(x + h * e)[0] - f.value_and_gradient(x - h * e)[0]) / (2 * h) for e in np.eye(3)]
+            np.testing.assert_allclose(grad, fd, atol=1e-8)
+        # On the plane: rotation chosen so the torsion vanishes (found by bisection on scipy's log).
+        lo, hi = -1.5, 1.5
+        tors = lambda r: Rotation.from_matrix(np.linalg.multi_dot([Rotation.from_rotvec(v * a).as_matrix() for a, v in zip(axes, (1.0, 0.6, r))])).as_rotvec() @ axes[2]  # noqa: E731
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if np.sign(tors(mid)) == np.sign(tors(lo)) else (lo, mid)
+        assert abs(f.value_and_gradient(np.array([1.0, 0.6, lo]))[0]) < 1e-8

@@ -29,10 +29,11 @@ from pydrake.autodiffutils import AutoDiffXd, ExtractGradient, ExtractValue
 from scipy.spatial.transform import Rotation
 
 from ..body.joints import SIDES
+from ..tasks.schema import ShoulderLawForm
 
 
 def _axis_rotation(axis: np.ndarray, angle: float) -> np.ndarray:
-    """Rotation matrix about a unit coordinate axis (Rodrigues)."""
+    """Rotation matrix about a unit coordinate axis (Rodrigues; floats or AutoDiffXd)."""
     k = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
     return np.eye(3) + np.sin(angle) * k + (1.0 - np.cos(angle)) * (k @ k)
 
@@ -96,6 +97,41 @@ class DondersConstraintFunction:
         return np.array([AutoDiffXd(self.value(xv), self.gradient(xv) @ dx)])
 
 
+class ListingPlaneConstraintFunction:
+    """Callable for ``MathematicalProgram.AddConstraint(func, [0], [0], vars)`` over one
+    shoulder's (flexion, abduction, rotation): Listing's plane as ``w . a_r = 0`` with w the
+    axial vector of R_TU - R_TU^T (= 2 sin(angle) times the unit rotation axis) and a_r the
+    rotation joint's axis. Zero exactly where the rotation vector's torsional component is
+    (for angles below 180 degrees), but smooth and made of a few products of sines and
+    cosines, so AutoDiffXd gives its gradient directly (the Donders residual's rotation log
+    needs numerical differences: the per-frame IK spent 73 % of its time there)."""
+
+    def __init__(self, side: str):
+        self.axes = shoulder_axes(side)
+        self.K = [np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]]) for a in self.axes]
+
+    def value_and_gradient(self, x) -> tuple[float, np.ndarray]:
+        """The residual and its gradient (3,) at floats x: dR/dx_i = R_1 .. (K_i R_i) .. R_3."""
+        Rs = [_axis_rotation(a, float(v)) for a, v in zip(self.axes, x)]
+        R = Rs[0] @ Rs[1] @ Rs[2]
+        a = self.axes[2]
+
+        def torsion(M):
+            return float(np.array([M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1]]) @ a)
+
+        grad = np.empty(3)
+        for i in range(3):
+            factors = [self.K[i] @ Rs[j] if j == i else Rs[j] for j in range(3)]
+            grad[i] = torsion(factors[0] @ factors[1] @ factors[2])
+        return torsion(R), grad
+
+    def __call__(self, x):
+        if x.dtype != object:
+            return np.array([self.value_and_gradient(x)[0]])
+        value, grad = self.value_and_gradient(ExtractValue(x).reshape(-1))
+        return np.array([AutoDiffXd(value, grad @ ExtractGradient(x))])
+
+
 def add_listing_constraints(prog, q, index: dict[str, int], law) -> dict[str, object]:
     """Add the task's shoulder law for both arms to ``prog``; returns {name: binding}.
 
@@ -108,7 +144,11 @@ def add_listing_constraints(prog, q, index: dict[str, int], law) -> dict[str, ob
         return bindings
     for side in SIDES:
         names = [f"shoulder_{side}_{a}" for a in ("flexion", "abduction", "rotation")]
-        if law.surface is not None:
+        if law.form is ShoulderLawForm.LISTING_PLANE:
+            b = prog.AddConstraint(ListingPlaneConstraintFunction(side), [0.0], [0.0], [q[index[n]] for n in names],
+                                   description=f"donders_{side}")
+            bindings[f"donders_{side}"] = b
+        elif law.surface is not None:
             d = law.surface
             func = DondersConstraintFunction(side, (d.a, d.b, d.c, d.d, d.e, d.f))
             b = prog.AddConstraint(func, [0.0], [0.0], [q[index[n]] for n in names],

@@ -9,7 +9,7 @@ command) replaces the handler with one that also records the interrupt;
 moved into place, so an interrupted run never finishes with exit code 0. :func:`deferred`
 holds Ctrl-C back where an exception cannot be handled cleanly (pydrake's import, whose
 C++ initialization logs through Python, and the swap of an output folder) and delivers it
-right after.
+right after. :func:`through_solvers` turns the solver's wrapping of a Ctrl-C back into one.
 """
 
 from __future__ import annotations
@@ -38,6 +38,20 @@ def raise_if_interrupted() -> None:
     """Raise ``KeyboardInterrupt`` if a SIGINT arrived since :func:`install`."""
     if _received.is_set():
         raise KeyboardInterrupt
+
+
+@contextmanager
+def through_solvers() -> Iterator[None]:
+    """A Ctrl-C that lands in a Python cost or constraint while SNOPT evaluates it (the
+    shoulder law, the trajectory optimization's knots) comes out of the solver as a
+    ``RuntimeError`` naming the ``KeyboardInterrupt``; within the block it is raised as the
+    ``KeyboardInterrupt`` it was."""
+    try:
+        yield
+    except RuntimeError:
+        if _received.is_set():
+            raise KeyboardInterrupt from None
+        raise
 
 
 @contextmanager

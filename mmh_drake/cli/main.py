@@ -70,7 +70,8 @@ def main(argv: list[str] | None = None) -> int:
         with interrupts.deferred():
             parser = build_parser(command)
         args = parser.parse_args(argv)
-        return int(importlib.import_module(args._module).run(args) or 0)
+        with interrupts.through_solvers():
+            return int(importlib.import_module(args._module).run(args) or 0)
     except KeyboardInterrupt:
         done = f"after writing {COMMITTED[-1]} (complete)" if COMMITTED else \
             "no output written, earlier results left as they were"

@@ -25,6 +25,7 @@ from ..motion.motion import LoadPath, Motion, MotionSource
 from ..tasks.schema import Task
 from .dynamics import TORQUE_JOINTS
 from .problem import SagittalLiftProblem, TrajoptOptions, check_symmetric_lift, is_symmetric_lift
+from .restarts import solve_with_restarts
 from .result import KnotReport, TrajoptResult, TrajoptSolver
 from .simulation_result import simulation_result  # noqa: F401 (the public entry point, with solve_trajopt)
 from .warm_start import warm_start_motion
@@ -70,15 +71,7 @@ def solve_trajopt(task: Task, options: TrajoptOptions = TrajoptOptions(), solver
         problem.prog.SetInitialGuess(problem.stance, [initial_stance_m])
     build_s = time.perf_counter() - t0
     engine, settings = _solver(solver, max_iterations, optimality_tolerance)
-    t0 = time.perf_counter()
-    result = engine.Solve(problem.prog, None, settings)
-    attempts = 1
-    while not result.is_success() and attempts <= restarts:
-        # Restart where it stopped with a fresh quasi-Newton Hessian: SNOPT's INFO 13/41 at
-        # 1e-5-1e-4 m residuals were cleared this way (measured on the default task).
-        result = engine.Solve(problem.prog, result.GetSolution(), settings)
-        attempts += 1
-    solve_s = time.perf_counter() - t0
+    result, attempts, solve_s = solve_with_restarts(engine, problem.prog, None, settings, restarts)
     z = result.GetSolution(problem.Z)
     stance = 0.0 if problem.stance is None else float(result.GetSolution(problem.stance)[0])
     knots = tuple(knot_report(problem, k, z, stance) for k in range(options.knots))

@@ -20,6 +20,7 @@ from ..ik.solvers import SolverStatus
 from ..motion.motion import LoadPath, Motion, MotionSource
 from ..tasks.schema import Task
 from .problem import TrajoptOptions
+from .restarts import solve_with_restarts
 from .result import KnotReport, TrajoptResult, TrajoptSolver
 from .warm_start import warm_start_motion
 from .whole_body import WholeBodyLiftProblem
@@ -73,13 +74,7 @@ def solve(problem: WholeBodyLiftProblem, guess: np.ndarray, restarts: int = 2):
     opts = SolverOptions()
     for key, value in SNOPT_SETTINGS.items():
         opts.SetOption(engine.id(), key, value)
-    t0 = time.perf_counter()
-    result = engine.Solve(problem.prog, guess, opts)
-    attempts = 1
-    while not result.is_success() and attempts <= restarts:
-        result = engine.Solve(problem.prog, result.GetSolution(), opts)
-        attempts += 1
-    return result, attempts, time.perf_counter() - t0
+    return solve_with_restarts(engine, problem.prog, guess, opts, restarts)
 
 
 def sample_motion(problem: WholeBodyLiftProblem, Z: np.ndarray, frames: int) -> Motion:

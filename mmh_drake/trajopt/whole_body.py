@@ -73,6 +73,7 @@ from scipy.linalg import block_diag
 from scipy.optimize import minimize
 
 from ..body.joints import FLOATING_JOINT, JOINT_NAMES, SIDES
+from ..dynamics.ground_reaction import wrench_to_cop
 from ..errors import InputError
 from ..ik.constraints import add_foot_constraints, foot_targets
 from ..ik.shoulder_law import add_listing_constraints
@@ -86,8 +87,6 @@ from .parametrization import RestSplineBasis
 from .problem import TECHNIQUE_PICKUP_BOUNDS_DEG, TrajoptOptions
 from .strength import joint_strengths
 
-#: Task kinds with both feet on the ground throughout (step and carry tasks walk).
-LIFT_KINDS = ("lift", "twist")
 #: Box pose coordinates appended to q in the spline: centre x, y, z (m, W) and yaw (rad).
 BOX_COORDINATES = ("box_x", "box_y", "box_z", "box_yaw")
 
@@ -100,7 +99,7 @@ class WholeBodyLiftProblem:
     name, ``strengths`` (per joint of :data:`~mmh_drake.body.joints.JOINT_NAMES`)."""
 
     def __init__(self, task: Task, options: TrajoptOptions = TrajoptOptions(), body=None, initial_columns=None):
-        if task.kind not in LIFT_KINDS:
+        if task.walks:
             raise InputError("task", f"{task.name} is a {task.kind} task", "trajopt handles lifts (with or without a "
                                                                           "twist) so far")
         self.task, self.options = task, options
@@ -248,9 +247,8 @@ class WholeBodyLiftProblem:
             f, tau = contact.wrench_W(grf[WRENCH_SIZE * i:WRENCH_SIZE * (i + 1)])
             F += f
             M += tau + np.cross(contact.p_WC, f)
-        z = float(self.contacts[0].p_WC[2])
-        cop = np.array([(-M[1] + z * F[0]) / F[2], (M[0] + z * F[1]) / F[2]])
-        return polygon_margin(self.polygon, cop)
+        cop, _ = wrench_to_cop(F, M, float(self.contacts[0].p_WC[2]))
+        return polygon_margin(self.polygon, cop[:2])
 
     def static_split(self, q, qd, qdd, box, box_dd) -> tuple[np.ndarray, np.ndarray]:
         """(grf, tau) at a knot state: the feet's wrenches in their cones closest (least

@@ -52,8 +52,8 @@ _EXPORTS = {
     # whole-lift trajectory optimization
     "solve_trajopt": "trajopt.solve", "TrajoptResult": "trajopt.result", "TrajoptSolver": "trajopt.result",
     "trajopt_simulation_result": "trajopt.simulation_result", "TrajoptOptions": "trajopt.problem",
-    "Method": "tasks.schema", "Technique": "tasks.schema", "STRENGTH_TABLE": "trajopt.strength",
-    "StrengthRow": "trajopt.strength", "strength_row": "trajopt.strength",
+    "Method": "tasks.schema", "Technique": "tasks.schema", "STRENGTH_TABLE": "body.strength",
+    "StrengthRow": "body.strength", "strength_row": "body.strength",
     # kinetics
     "KineticsModel": "dynamics.inverse_dynamics", "posture_on_floor": "dynamics.inverse_dynamics",
     "analyze_motion": "dynamics.analyze", "analyze_columns": "dynamics.analyze",

@@ -15,7 +15,7 @@ from mmh_drake.trajopt.parametrization import COORDINATE_NAMES, RestSplineBasis,
 from mmh_drake.trajopt.problem import SagittalLiftProblem, TrajoptOptions
 from mmh_drake.trajopt.solve import ROW_TOL
 from mmh_drake.body.anthropometry import Sex, Subject
-from mmh_drake.trajopt.strength import (STRENGTH_TABLE, JointStrength, Normalisation, Verification, joint_strengths,
+from mmh_drake.body.strength import (STRENGTH_TABLE, JointStrength, Normalisation, Verification, joint_strengths,
                                        peak_torque_ratios, strength_row)
 
 

@@ -12,7 +12,7 @@ from mmh_drake.dynamics.analyze import analyze_motion
 from mmh_drake.scene.builder import SceneDescription, build_scene
 from mmh_drake.simulation.simulate import simulate_task
 from mmh_drake.tasks.loader import load_task
-from mmh_drake.trajopt.contact import FootContact
+from mmh_drake.dynamics.contact_cone import FootContact
 from mmh_drake.trajopt.floating_base import velocities_and_accelerations
 from mmh_drake.trajopt.foot_rooted import FootRootedPositions
 from mmh_drake.trajopt.held_box import HeldBox

@@ -14,7 +14,7 @@ per coordinate: the sparsity SNOPT and IPOPT see):
 
 * constraint ``knot_<k>``, rows in this order: the joint torques of
   :data:`~mmh_drake.trajopt.dynamics.TORQUE_JOINTS` within [-negative, positive]
-  strength (:mod:`mmh_drake.trajopt.strength`), divided by the joint's larger strength;
+  strength (:mod:`mmh_drake.body.strength`), divided by the joint's larger strength;
   the ground rows (CoP ``cop_margin_m`` inside the heel and toe edges, friction mu = 0.6;
   >= 0); at the first and last knot the grip's x and z at the box's start and end handle
   (its y, the grip width, and the feet hold at every instant by construction); the box's
@@ -55,7 +55,7 @@ from .clearance import BoxClearance
 from .dynamics import GROUND_ROWS, TORQUE_JOINTS, SagittalKnotDynamics
 from .parametrization import (COORDINATE_NAMES, SAGITTAL_COORDINATES, FootAnchoredPelvis, GripWidthAbduction,
                               RestSplineBasis, SagittalCoordinates)
-from .strength import joint_strengths
+from ..body.strength import joint_strengths
 
 #: Weight (s^4) of the mean squared reduced joint acceleration (rad/s^2) against the mean
 #: squared strength-normalised torque (dimensionless). Chosen by order of magnitude, not fitted

@@ -27,7 +27,7 @@ from .dynamics import TORQUE_JOINTS
 from .problem import SagittalLiftProblem, TrajoptOptions, check_symmetric_lift, is_symmetric_lift
 from .restarts import solve_with_restarts
 from .result import KnotReport, TrajoptResult, TrajoptSolver
-from .strength import peak_torque_ratios
+from ..body.strength import peak_torque_ratios
 from .simulation_result import simulation_result  # noqa: F401 (the public entry point, with solve_trajopt)
 from .warm_start import warm_start_motion
 from .whole_body_solve import solve_whole_body

@@ -19,7 +19,7 @@ Decision variables
   ``q[c]``, ``qd[c]``, ``qdd[c]`` (23 each), the joint coordinates and rates tied to Z by
   linear equalities (the spline at t_c); ``grf[c]`` (2 x 6) the ground wrench on each foot
   (force and moment about its sole centre, in its contact frame;
-  :mod:`mmh_drake.trajopt.contact`) in body weights (N / BW, N m / BW); ``tau[c]`` (23) the
+  :mod:`mmh_drake.dynamics.contact_cone`) in body weights (N / BW, N m / BW); ``tau[c]`` (23) the
   joint torques in units of each joint's larger strength (all variables of order one:
   SNOPT's tolerances are relative to them).
 
@@ -39,7 +39,7 @@ moved off its place between the points where it is fixed)
   ``cop_margin_m`` (16 linear inequalities per foot): realizable by non-negative corner
   forces inside friction pyramids (mu = 0.6), the centre of pressure inside the feet.
 * strength: ``tau[c]`` within ``strength_fraction`` of each joint's strength
-  (:mod:`mmh_drake.trajopt.strength`; a bounding box).
+  (:mod:`mmh_drake.body.strength`; a bounding box).
 * ``clearance_<c>``: box vs both thighs, shanks, the pelvis and trunk (>= clearance +
   margin), box vs platform (>= 0, not at the last knot), body vs platform (>= clearance).
 
@@ -87,12 +87,12 @@ from ..scene.support import polygon_margin, support_polygon
 from ..tasks.schema import Task
 from .clearance import BoxPoseClearance
 from .held_box import HeldBox
-from .contact import WRENCH_SIZE, foot_contacts
+from ..dynamics.contact_cone import WRENCH_SIZE, foot_contacts
 from .floating_base import velocities_and_accelerations
 from .foot_rooted import FootRootedPositions
 from .parametrization import RestSplineBasis
 from .problem import TECHNIQUE_PICKUP_BOUNDS_DEG, TrajoptOptions
-from .strength import joint_strengths
+from ..body.strength import joint_strengths
 
 #: The foot whose pose places the pelvis (exact at every instant) and the other foot (held by
 #: equalities at the points).

@@ -20,7 +20,7 @@ from ..motion.motion import LoadPath, Motion, MotionSource
 from ..tasks.schema import Task
 from .problem import TrajoptOptions
 from .restarts import solve_with_restarts
-from .strength import peak_torque_ratios
+from ..body.strength import peak_torque_ratios
 from .result import KnotReport, TrajoptResult, TrajoptSolver
 from .warm_start import warm_start_motion
 from .whole_body import WholeBodyLiftProblem

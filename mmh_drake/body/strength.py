@@ -59,7 +59,7 @@ from enum import Enum
 
 import numpy as np
 
-from ..body.anthropometry import Sex, Subject
+from .anthropometry import Sex, Subject
 from ..errors import InputError
 
 SARABON_2021 = "Sarabon, Kozinc & Perman 2021, Front. Physiol. 12:767941"

@@ -1,7 +1,7 @@
 """``mmh-drake kinetics``: inverse dynamics and L5/S1 loads of a motion on disk.
 
 ``mmh-drake kinetics MOTION [--load-kg KG] [--load-position CSV] [--grf CSV]
-[--grf-offset-m X Y Z] [--cutoff-hz HZ] [--out DIR]`` (and, only for a table without
+[--grf-offset-m X Y Z] [--ground-split RULE] [--cutoff-hz HZ] [--out DIR]`` (and, only for a table without
 ``motion.json``, the subject options) reads ``joint_angles.csv`` (or the folder holding it)
 with its ``motion.json``, whose model, load and foot contacts are used; it writes
 ``kinetics.csv``, ``kinetics_summary.json`` and ``kinetics.png`` into ``--out`` atomically.
@@ -31,11 +31,12 @@ from ..analysis.peaks import kinetics_peaks
 from ..body.model import BodyModel
 from ..dynamics.analyze import analyze_motion
 from ..dynamics.analyze import LOAD_MASS_RANGE_KG
+from ..dynamics.ground_split import GroundSplit
 from ..dynamics.smoothing import CUTOFF_RANGE_HZ, DEFAULT_CUTOFF_HZ
 from ..errors import InputError, check_range
 from ..io.grf_files import read_grf_csv
 from ..io.kinetics_files import AGREEMENT_PNG, KINETICS_CSV, KINETICS_PNG, KINETICS_SUMMARY_JSON, kinetics_csv_table, \
-    write_kinetics_csv
+    ground_split_summary, write_kinetics_csv
 from ..io.measured_files import SUMMARY_FILE
 from ..io.motion_files import read_load_positions, read_motion
 from ..measured.ground import measured_grf
@@ -62,6 +63,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    "header layout, see mmh_drake.io.grf_files.read_grf_csv); default: split between the feet")
     p.add_argument("--grf-offset-m", type=float, nargs=3, metavar=("X", "Y", "Z"),
                    help="add this to the GRF centres of pressure (lab origin in W), m")
+    p.add_argument("--ground-split", choices=[g.value for g in GroundSplit], default=None,
+                   help="without --grf, how the feet share the ground wrench in double support: lever-rule or "
+                   "least-effort (see mmh_drake.dynamics.ground_split; default: least-effort for a trajopt motion, "
+                   "else lever-rule)")
     p.add_argument("--cutoff-hz", type=float, default=DEFAULT_CUTOFF_HZ,
                    help=f"smoothing cut-off, Hz, {CUTOFF_RANGE_HZ[0]:g} to {CUTOFF_RANGE_HZ[1]:g} (default 6)")
     p.add_argument("--out", type=Path, default=Path("kinetics_out"),
@@ -91,6 +96,10 @@ def run(args) -> int:
     if args.load_kg is not None:
         check_range("--load-kg", args.load_kg, *LOAD_MASS_RANGE_KG, "kg")
     check_range("--cutoff-hz", args.cutoff_hz, *CUTOFF_RANGE_HZ, "Hz")
+    split = None if args.ground_split is None else GroundSplit.parse(args.ground_split)
+    if split is not None and args.grf is not None:
+        raise InputError("--ground-split", f"{split.value} given with --grf", "one of them: measured plates give "
+                         "each foot's force")
     subject = subject_from_args(args, default=None)
     body = None if subject is None else BodyModel.from_subject(subject, args.table or "winter1990")
     motion = read_motion(args.motion, body)
@@ -102,7 +111,7 @@ def run(args) -> int:
         for note in notes:
             print(f"note: {note}")
         grf.resample(motion.time_s)  # refuses a record that does not span the motion, before computing
-    result = analyze_motion(motion, grf, args.cutoff_hz)
+    result = analyze_motion(motion, grf, args.cutoff_hz, split=split)
     ok = motion.frame_ok
     peaks = kinetics_peaks(result, ok)
     agreement = agreement_summary(result, ok) if grf is not None else None
@@ -112,16 +121,27 @@ def run(args) -> int:
         else:
             pd.concat([kinetics_csv_table(result, ok), agreement_table(result)], axis=1).to_csv(
                 tmp / KINETICS_CSV, index=False)
-        summary = {"peaks": peaks} if agreement is None else {"peaks": peaks, "l5s1_agreement": agreement}
+        summary = {"peaks": peaks, **ground_split_summary(result)}
+        if agreement is not None:
+            summary["l5s1_agreement"] = agreement
         (tmp / KINETICS_SUMMARY_JSON).write_text(json.dumps(summary, indent=2) + "\n")
         plot_kinetics(result, tmp / KINETICS_PNG, frame_ok=ok)
         if agreement is not None:
             plot_l5s1_agreement(result, tmp / AGREEMENT_PNG, title=f"{motion.label}: L5/S1 from above and below",
                                 frame_ok=ok)
     print_summary(motion, peaks, out)
+    print_ground_split(ground_split_summary(result))
     if agreement is not None:
         print_agreement(agreement)
     return 0
+
+
+def print_ground_split(entries: dict) -> None:
+    rule, fallback = entries["ground_split"], entries["lever_rule_frames"]
+    if rule == "measured":
+        return
+    print(f"  double support shared by the {rule.replace('-', ' ')}" + (
+        f" (lever rule at {len(fallback)} frame(s) the soles could not support)" if fallback else ""))
 
 
 def fit_rotation(motion_path: Path) -> np.ndarray:

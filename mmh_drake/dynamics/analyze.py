@@ -13,6 +13,7 @@ from ..errors import InputError, check_range
 from ..motion.columns import unwrap_pelvis_angles
 from ..motion.motion import Motion
 from .ground_reaction import GroundReaction, load_support_force, plate_wrenches, wrench_to_cop
+from .ground_split import GroundSplit, default_ground_split
 from .inverse_dynamics import L5S1_BOTTOM_UP, REACTION_JOINTS, KineticsModel, _cross
 from .low_back import low_back_load
 from .result import KineticsResult, kinetics_table
@@ -22,25 +23,28 @@ LOAD_MASS_RANGE_KG = (0.0, 100.0)
 
 
 def analyze_motion(motion: Motion, grf: GroundReaction | None = None, cutoff_hz: float = DEFAULT_CUTOFF_HZ,
-                   model: KineticsModel | None = None) -> KineticsResult:
+                   model: KineticsModel | None = None, split: GroundSplit | None = None) -> KineticsResult:
     """Kinetics of a motion (simulated or measured) with its own body, load and foot
     contacts. ``grf`` a :class:`~mmh_drake.dynamics.ground_reaction.GroundReaction` in W
     (plates under the feet and/or the box) or None for the split between the feet in
-    contact; ``model`` reuses a :class:`KineticsModel` of the motion's body."""
+    contact, by ``split`` (default :func:`~mmh_drake.dynamics.ground_split.default_ground_split`
+    of the motion's source); ``model`` reuses a :class:`KineticsModel` of the motion's body."""
     load = motion.load
+    split = default_ground_split(motion.source) if split is None else split
     return analyze_columns(motion.body, motion.time_s, motion.columns, motion.load_mass_kg,
-                           None if load is None else load.p_WLoad, grf, cutoff_hz, model, motion.foot_contact)
+                           None if load is None else load.p_WLoad, grf, cutoff_hz, model, motion.foot_contact, split)
 
 
 def analyze_columns(body: BodyModel, time_s, q_columns, load_mass_kg: float, p_WLoad=None, grf=None,
                     cutoff_hz: float = DEFAULT_CUTOFF_HZ, model: KineticsModel | None = None,
-                    foot_contact=None) -> KineticsResult:
+                    foot_contact=None, split: GroundSplit = GroundSplit.LEVER_RULE) -> KineticsResult:
     """Kinetics of a joint-angle table of ``body``.
 
     ``time_s`` (N,), ``q_columns`` (N, 29) in ``CSV_POSITION_COLUMNS`` order (rad, m);
     ``load_mass_kg`` the point-mass load in the hands, at ``p_WLoad`` ((N, 3) or (3,), m, W;
     default the grip midpoint); ``foot_contact`` (N, 2) feet on the ground (right, left;
-    default: a foot within 3 cm of the lowest sole point). See :func:`analyze_motion`.
+    default: a foot within 3 cm of the lowest sole point); ``split`` the double-support rule
+    (:mod:`mmh_drake.dynamics.ground_split`). See :func:`analyze_motion`.
     """
     kin = model if model is not None else KineticsModel(body)
     if kin.body.fingerprint != body.fingerprint:
@@ -51,6 +55,8 @@ def analyze_columns(body: BodyModel, time_s, q_columns, load_mass_kg: float, p_W
         raise InputError("q_columns", f"shape {cols.shape}",
                          f"({len(t)}, {len(CSV_POSITION_COLUMNS)}) in CSV_POSITION_COLUMNS order")
     m = check_range("load_mass_kg", load_mass_kg, *LOAD_MASS_RANGE_KG, "kg")
+    if not isinstance(split, GroundSplit):
+        raise InputError("split", f"{split!r}", ", ".join(g.value for g in GroundSplit))
     cols = unwrap_pelvis_angles(cols)
     pos, vel, acc = smooth_derivatives(t, cols, cutoff_hz)
     q, v, vd = kin.state_from_columns(pos, vel, acc)
@@ -77,9 +83,10 @@ def analyze_columns(body: BodyModel, time_s, q_columns, load_mass_kg: float, p_W
         sk = None if support is None else support[k]
         ground = plate_wrenches(grf, k) if foot_plates else "split"
         ck = None if contact is None else contact[k]
-        dyn.append(kin.frame_dynamics(q[k], v[k], vd[k], m, pk, None if pk is None else a_L[k], sk, ground, ck))
+        dyn.append(kin.frame_dynamics(q[k], v[k], vd[k], m, pk, None if pk is None else a_L[k], sk, ground, ck,
+                                      split))
         sta.append(kin.frame_dynamics(q[k], zeros, zeros, m, pk, None if pk is None else np.zeros(3), sk, "split",
-                                      ck))
+                                      ck, split))
 
     def stack(frames):
         return {name: (np.array([f.reactions[name][0] for f in frames]),
@@ -102,8 +109,10 @@ def analyze_columns(body: BodyModel, time_s, q_columns, load_mass_kg: float, p_W
     tab = kinetics_table(t, tau, reactions["l5s1"], lb, lbs, residual, np.array([f.cop_support_margin_m for f in dyn]))
     bottom_up = (np.array([f.reactions[L5S1_BOTTOM_UP][0] for f in dyn]),
                  np.array([f.reactions[L5S1_BOTTOM_UP][1] for f in dyn]))
+    fallback = tuple(int(k) for k, f in enumerate(dyn) if f.lever_rule_fallback)
     return KineticsResult(t, tab, reactions, reactions_static, tau_static, lb, lbs, w_W, w_B, foot_F, foot_cop,
-                          foot_tz, hands, residual, bottom_up, low_back_load(*bottom_up, R_WT))
+                          foot_tz, hands, residual, bottom_up, low_back_load(*bottom_up, R_WT),
+                          None if foot_plates else split, fallback)
 
 
 def _combine_feet(feet) -> dict:

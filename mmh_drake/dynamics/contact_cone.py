@@ -29,8 +29,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from pydrake.multibody.tree import JacobianWrtVariable
 
 from ..scene.support import SOLE_POINTS, sole_corners
+from .ground_reaction import wrench_to_cop
 
 FRICTION_COEFFICIENT = 0.6
 #: Wrench values per foot: f_x, f_y, f_z, tau_x, tau_y, tau_z in the contact frame (N, N m).
@@ -79,6 +81,30 @@ class FootContact:
         """(f_W, tau_W about the centre, in W) of a wrench w (6,) in C (floats or AutoDiffXd)."""
         w = np.asarray(w)
         return self.R_WC @ w[:3], self.R_WC @ w[3:]
+
+    def floor_wrench(self, w) -> tuple[np.ndarray, np.ndarray, float]:
+        """A wrench w (6,) in C (floats) as the kinetics apply ground forces: force F_W (N),
+        its centre of pressure on the sole's plane (m, W) and the free moment about the
+        vertical there (N m); an unloaded foot (no vertical force) at its centre."""
+        f_W, m_C_W = self.wrench_W(w)
+        if f_W[2] <= 0.0:
+            return f_W, self.p_WC.copy(), 0.0
+        cop, free = wrench_to_cop(f_W, m_C_W + np.cross(self.p_WC, f_W), float(self.p_WC[2]))
+        return f_W, cop, float(free)
+
+
+def generalized_force_map(plant, plant_context, contact: FootContact) -> np.ndarray:
+    """(nv, 6): the generalized forces (plant order) of a wrench w = (f, tau) in the foot's
+    contact frame C about its centre, applied to the foot at the plant's posture in
+    ``plant_context``, per unit of w: ``Jv(c)^T R_WC`` for f and ``Jw^T R_WC`` for tau
+    (Jv, Jw the foot's translational velocity Jacobian at the centre c and its angular
+    velocity Jacobian w.r.t. v, in W)."""
+    W = plant.world_frame()
+    frame = plant.GetBodyByName(contact.body).body_frame()
+    p_BC = frame.CalcPoseInWorld(plant_context).inverse() @ contact.p_WC
+    Jv = plant.CalcJacobianTranslationalVelocity(plant_context, JacobianWrtVariable.kV, frame, p_BC, W, W)
+    Jw = plant.CalcJacobianAngularVelocity(plant_context, JacobianWrtVariable.kV, frame, W, W)
+    return np.hstack([Jv.T @ contact.R_WC, Jw.T @ contact.R_WC])
 
 
 def foot_contacts(plant, plant_context, sides, margin_m: float, mu: float = FRICTION_COEFFICIENT

@@ -47,10 +47,13 @@ from pydrake.multibody.tree import MultibodyForces
 
 from ..body.joints import CSV_POSITION_COLUMNS, FLOATING_JOINT, JOINT_NAMES, PELVIS_ANGLES, SEGMENT_BODIES, SIDES
 from ..body.model import BodyModel
+from ..body.strength import joint_strengths
 from ..errors import InputError
 from ..scene.builder import SceneDescription, build_scene
 from ..scene.support import SOLE_POINTS, sole_corners, support_margin
+from .contact_cone import foot_contacts, generalized_force_map
 from .ground_reaction import LIFTED_FOOT_HEIGHT_M, split_between_feet, wrench_to_cop
+from .ground_split import GroundSplit, LeastEffortSplit
 from .smoothing import rpy_rates_to_angular
 
 #: Joint centres with a reaction wrench: name -> (frame at the centre, first joint of its chain).
@@ -87,7 +90,9 @@ class FrameDynamics:
     ``w_WB`` (len(SEGMENT_BODIES), 3[, 3]) segment orientations and angular velocities in W;
     ``hand_force_W`` (3,) total force of the load on the hands; ``cop_support_margin_m``
     the signed distance of the feet's total CoP from the edges of the support polygon of
-    the loaded feet (m, negative outside; NaN without a push from the ground)."""
+    the loaded feet (m, negative outside; NaN without a push from the ground);
+    ``lever_rule_fallback`` True where the least-effort split was asked for but the soles
+    could not supply the needed wrench, so the lever rule shared it."""
 
     tau: np.ndarray
     reactions: dict[str, tuple[np.ndarray, np.ndarray]]
@@ -97,6 +102,7 @@ class FrameDynamics:
     w_WB: np.ndarray
     hand_force_W: np.ndarray
     cop_support_margin_m: float = float("nan")  # total CoP to the feet's support polygon
+    lever_rule_fallback: bool = False
 
 
 @dataclass
@@ -114,7 +120,7 @@ class KineticsModel:
     """The worker's Drake plant (built from the scene description of ``body`` alone) with
     everything per-frame inverse dynamics needs.
 
-    One class of about 190 lines on purpose: the per-frame kinematics, the external wrenches,
+    One class of about 230 lines on purpose: the per-frame kinematics, the external wrenches,
     the ground split and the joint reactions share the segment and point index tables built
     in ``__init__``; split apart they would pass those tables around on every frame."""
 
@@ -157,6 +163,7 @@ class KineticsModel:
         self._pt_seg = np.array([self.seg[f.body().name()] for f in frames])
         self._pt_off = np.array([f.GetFixedPoseInBodyFrame().translation() for f in frames])
         self._centres = np.arange(len(REACTION_JOINTS))
+        self._least_effort: LeastEffortSplit | None = None  # built on first use (the subject's strengths)
 
     # --- coordinates -------------------------------------------------------------------
 
@@ -199,7 +206,8 @@ class KineticsModel:
         return _Kin(R, p, w, alpha, a, p[k] + r, a_pt)
 
     def frame_dynamics(self, q, v, vdot, load_mass_kg: float = 0.0, p_WLoad=None, a_WLoad=None,
-                       load_support_W=None, ground="split", contact=None) -> FrameDynamics:
+                       load_support_W=None, ground="split", contact=None,
+                       split: GroundSplit = GroundSplit.LEVER_RULE) -> FrameDynamics:
         """Inverse dynamics of one frame (plant q, v, vdot).
 
         The load (point mass ``load_mass_kg`` at ``p_WLoad`` with acceleration ``a_WLoad``;
@@ -209,7 +217,8 @@ class KineticsModel:
         plate wrenches ``(side, F_W, cop_W, free_moment_Nm)`` with side r, l or both (a
         plate under both feet is split by the lever rule). ``contact`` (right, left) says
         which feet are on the ground for the split (default: within
-        ``LIFTED_FOOT_HEIGHT_M`` of the lowest sole point).
+        ``LIFTED_FOOT_HEIGHT_M`` of the lowest sole point); ``split`` the double-support
+        rule of ``"split"`` (:mod:`mmh_drake.dynamics.ground_split`).
         """
         plant, ctx, forces = self.plant, self.context, self._forces
         kin = self.kinematics(q, v, vdot)
@@ -235,10 +244,16 @@ class KineticsModel:
             return plant.CalcInverseDynamics(ctx, vdot, forces)
 
         tau = run_id()
+        fallback = False
         if isinstance(ground, str) and ground == "split":
-            M_Po = tau[self.v_pelvis:self.v_pelvis + 3]
-            F_need = tau[self.v_pelvis + 3:self.v_pelvis + 6]
-            feet = self._split(kin, F_need, M_Po + _cross(kin.p[self.seg["pelvis"]], F_need), None, contact)
+            feet = None
+            if split is GroundSplit.LEAST_EFFORT and all(self._loaded(kin, contact).values()):
+                feet = self._least_effort_split(tau)
+                fallback = feet is None
+            if feet is None:
+                M_Po = tau[self.v_pelvis:self.v_pelvis + 3]
+                F_need = tau[self.v_pelvis + 3:self.v_pelvis + 6]
+                feet = self._split(kin, F_need, M_Po + _cross(kin.p[self.seg["pelvis"]], F_need), None, contact)
         elif ground is None:
             feet = []
         elif isinstance(ground, str):
@@ -258,7 +273,8 @@ class KineticsModel:
             tau = run_id()
         reactions = self._reactions(kin, ext)
         residual = tau[self.v_pelvis:self.v_pelvis + 6].copy()
-        return FrameDynamics(tau, reactions, feet, residual, kin.R, kin.w, F_hands, self._cop_margin(kin, feet))
+        return FrameDynamics(tau, reactions, feet, residual, kin.R, kin.w, F_hands, self._cop_margin(kin, feet),
+                             fallback)
 
     def _cop_margin(self, kin, feet) -> float:
         F = sum((np.asarray(f[1]) for f in feet), np.zeros(3))
@@ -270,16 +286,42 @@ class KineticsModel:
         corners = [sole_corners(*kin.p_pt[[self.pt[f"{p}_{s}"] for p in self._SOLE_POINTS]]) for s in loaded]
         return support_margin(np.vstack(corners), cop)
 
+    def _loaded(self, kin, contact=None) -> dict[str, bool]:
+        """side -> foot on the ground: ``contact`` (right, left) if given, else within
+        ``LIFTED_FOOT_HEIGHT_M`` of the lowest sole point."""
+        if contact is not None:
+            return dict(zip(SIDES, (bool(c) for c in contact)))
+        low = {s: kin.p_pt[[self.pt[f"{p}_{s}"] for p in self._SOLE_POINTS], 2].min() for s in SIDES}
+        lowest = min(low.values())
+        return {s: low[s] - lowest <= LIFTED_FOOT_HEIGHT_M for s in SIDES}
+
+    def foot_wrench_maps(self, margin_m: float = 0.0):
+        """Per foot (right, left) at the posture last set in ``self.context``: its
+        :class:`~mmh_drake.dynamics.contact_cone.FootContact` (sole shrunk by ``margin_m``)
+        and the (nv, 6) generalized forces of a unit wrench in its contact frame
+        (:func:`~mmh_drake.dynamics.contact_cone.generalized_force_map`)."""
+        return [(contact, generalized_force_map(self.plant, self.context, contact))
+                for contact in foot_contacts(self.plant, self.context, SIDES, margin_m=margin_m)]
+
+    def least_effort(self) -> LeastEffortSplit:
+        """The :class:`~mmh_drake.dynamics.ground_split.LeastEffortSplit` of this body's
+        subject (its strengths), built on first use."""
+        if self._least_effort is None:
+            self._least_effort = LeastEffortSplit(joint_strengths(self.subject, JOINT_NAMES), self.v_joint,
+                                                  self.v_pelvis, self.total_mass_kg * float(np.linalg.norm(self.g_W)))
+        return self._least_effort
+
+    def _least_effort_split(self, tau_free):
+        """The least-effort split of the pelvis rows of ``tau_free`` between both soles at
+        the posture of ``self.context``, or None when the soles cannot supply them."""
+        return self.least_effort().split(tau_free, self.foot_wrench_maps())
+
     def _split(self, kin, F_W, M_O_W, floor_z, contact=None):
         """Lever-rule split of a ground wrench between the feet in ``contact`` (right, left)
         at this frame's posture."""
         pts = {s: kin.p_pt[[self.pt[f"{p}_{s}"] for p in self._SOLE_POINTS]] for s in SIDES}
-        low = {s: pts[s][:, 2].min() for s in SIDES}
-        lowest = min(low.values())
-        if contact is None:
-            loaded = {s: low[s] - lowest <= LIFTED_FOOT_HEIGHT_M for s in SIDES}
-        else:
-            loaded = dict(zip(SIDES, (bool(c) for c in contact)))
+        lowest = min(pts[s][:, 2].min() for s in SIDES)
+        loaded = self._loaded(kin, contact)
         centre = {s: 0.5 * (pts[s][0] + pts[s][1]) for s in SIDES}  # heel-toe midpoint
         (Fr, cr, tr), (Fl, cl, tl) = split_between_feet(F_W, M_O_W, centre["r"], centre["l"], loaded["r"],
                                                         loaded["l"], lowest if floor_z is None else floor_z)

@@ -10,6 +10,7 @@ import pandas as pd
 from ..analysis.niosh import niosh_level
 from ..body.joints import JOINT_NAMES, SEGMENT_BODIES
 from ..errors import InputError
+from .ground_split import GroundSplit
 
 
 #: Column layout of kinetics.csv (``KineticsResult.table``): time, the ID joint moments
@@ -60,7 +61,10 @@ class KineticsResult:
     ``residual`` (N, 6) pelvis generalized forces left over (moment, force);
     ``l5s1_bottom_up`` (F_W, M_W) the L5/S1 wrench of ``reactions["l5s1"]`` found from
     below (pelvis, legs and ground instead of trunk, arms and load), ``low_back_bottom_up``
-    its low-back loads.
+    its low-back loads; ``ground_split`` the double-support rule
+    (:class:`~mmh_drake.dynamics.ground_split.GroundSplit`; None when measured plates gave
+    the feet's forces), ``lever_rule_frames`` the frames where least effort was asked for
+    but the soles could not supply the needed wrench, so the lever rule shared it.
     """
 
     time_s: np.ndarray
@@ -79,6 +83,8 @@ class KineticsResult:
     residual: np.ndarray
     l5s1_bottom_up: tuple | None = None
     low_back_bottom_up: object = None
+    ground_split: GroundSplit | None = None
+    lever_rule_frames: tuple[int, ...] = ()
 
     def segment_angular_velocity(self, segment: str, expressed_in: str = "world") -> np.ndarray:
         """(N, 3) angular velocity of ``segment`` in W, expressed in W or in the segment frame."""

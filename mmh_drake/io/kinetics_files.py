@@ -45,6 +45,16 @@ def write_kinetics_csv(path, result, frame_ok=None) -> Path:
     return Path(path)
 
 
+def ground_split_summary(result) -> dict:
+    """The summary entries saying how the feet shared the ground wrench: ``ground_split``
+    (``lever-rule``, ``least-effort`` or ``measured`` for force plates) and
+    ``lever_rule_frames`` (frames where least effort found no split the soles could supply
+    and the lever rule shared the wrench)."""
+    split = result.ground_split
+    return {"ground_split": "measured" if split is None else split.value,
+            "lever_rule_frames": [int(k) for k in result.lever_rule_frames]}
+
+
 def write_kinetics_summary(path, peaks: dict | None) -> Path:
     Path(path).write_text(json.dumps({"peaks": peaks}, indent=2) + "\n")
     return Path(path)

@@ -34,7 +34,7 @@ from ..simulation.simulate import SimulationResult
 from ..viz.meshcat import animate_motion
 from .footprints_files import write_footprints
 from .frame_positions_files import write_frame_positions
-from .kinetics_files import KINETICS_CSV, KINETICS_PNG, write_kinetics_csv
+from .kinetics_files import KINETICS_CSV, KINETICS_PNG, ground_split_summary, write_kinetics_csv
 from .motion_files import FRAME_OK_COLUMN, time_table, write_motion
 from .output_folder import atomic_output_folder
 from .stance_files import write_stance_table
@@ -102,6 +102,7 @@ def _write_files(result: SimulationResult, out: Path, html: bool, kinetics: bool
         kin = analyze_motion(result.motion)
         write_kinetics_csv(put(KINETICS_CSV), kin, frame_ok)
         summary["peaks"] = kinetics_peaks(kin, frame_ok)
+        summary.update(ground_split_summary(kin))
         summary["excluded_from_peaks"] = [int(k) for k in np.flatnonzero(~frame_ok)]
         plot_kinetics(kin, put(KINETICS_PNG), frame_ok=frame_ok)
         if result.walking is not None:  # the stance legs' moments of a step or carry

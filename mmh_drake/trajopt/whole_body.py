@@ -72,7 +72,7 @@ import math
 import numpy as np
 from pydrake.autodiffutils import AutoDiffXd, ExtractGradient, ExtractValue, InitializeAutoDiff
 from pydrake.multibody.math import SpatialForce_
-from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces_
+from pydrake.multibody.tree import MultibodyForces_
 from pydrake.solvers import MathematicalProgram
 from scipy.linalg import block_diag
 from scipy.optimize import minimize
@@ -87,7 +87,7 @@ from ..scene.support import polygon_margin, support_polygon
 from ..tasks.schema import Task
 from .clearance import BoxPoseClearance
 from .held_box import HeldBox
-from ..dynamics.contact_cone import WRENCH_SIZE, foot_contacts
+from ..dynamics.contact_cone import WRENCH_SIZE, foot_contacts, generalized_force_map
 from .floating_base import velocities_and_accelerations
 from .foot_rooted import FootRootedPositions
 from .parametrization import RestSplineBasis
@@ -330,18 +330,8 @@ class WholeBodyLiftProblem:
         J[:, :3 * nj] = ExtractGradient(rows_ad)
         plant, ctx = self.worker_scene.plant, self.worker_scene.plant_context
         plant.SetPositions(ctx, self.rooted.positions(xv[:nj]))
-        W = plant.world_frame()
-        # Ground wrenches (in C about the sole centre c): d/d w = -(Jv(c)^T R_WC, Jw^T R_WC).
-        G = np.zeros((self.nq, nl))
-        start = 0
-        for contact in self.contacts:
-            frame = plant.GetBodyByName(contact.body).body_frame()
-            p_BC = frame.CalcPoseInWorld(ctx).inverse() @ contact.p_WC
-            Jv = plant.CalcJacobianTranslationalVelocity(ctx, JacobianWrtVariable.kV, frame, p_BC, W, W)
-            Jw = plant.CalcJacobianAngularVelocity(ctx, JacobianWrtVariable.kV, frame, W, W)
-            G[:, start:start + 3] = -Jv.T @ contact.R_WC
-            G[:, start + 3:start + 6] = -Jw.T @ contact.R_WC
-            start += WRENCH_SIZE
+        # Ground wrenches (in C about the sole centre c): d rows / d w = -(the generalized forces of w).
+        G = -np.hstack([generalized_force_map(plant, ctx, contact) for contact in self.contacts])
         P = np.concatenate([np.arange(self.v_floating, self.v_floating + 6), self.joint_v])
         scale = np.concatenate([np.full(6, self.body_weight_N), self.torque_scale_Nm])
         J[:, 3 * nj:3 * nj + nl] = G[P] * (self.body_weight_N / scale[:, None])

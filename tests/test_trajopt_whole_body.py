@@ -5,10 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
-from scipy.optimize import linprog
 from scipy.spatial.transform import Rotation
 
+from mmh_drake.body.joints import JOINT_NAMES
+from mmh_drake.body.strength import joint_strengths
 from mmh_drake.dynamics.analyze import analyze_motion
+from mmh_drake.dynamics.inverse_dynamics import KineticsModel
 from mmh_drake.scene.builder import SceneDescription, build_scene
 from mmh_drake.simulation.simulate import simulate_task
 from mmh_drake.tasks.loader import load_task
@@ -20,7 +22,9 @@ from mmh_drake.trajopt.problem import TrajoptOptions
 from mmh_drake.trajopt.simulation_result import simulation_result
 from mmh_drake.trajopt.solve import solve_trajopt
 from mmh_drake.trajopt.whole_body import WholeBodyLiftProblem
-from mmh_drake.trajopt.whole_body_solve import warm_start
+from mmh_drake.trajopt.whole_body_solve import ROW_TOL, warm_start
+
+from helpers.contact_checks import realizable_by_corners
 
 
 def test_pelvis_rates_map_to_drake_velocities():
@@ -99,24 +103,6 @@ def test_foot_rooted_positions_keep_the_right_foot_still():
         assert np.abs(a.get_coeffs()).max() < 1e-3  # m/s^2, rad/s^2
 
 
-def _realizable_by_corners(contact: FootContact, w: np.ndarray) -> bool:
-    """Is wrench w (in C, about the centre) a sum of corner forces in the pyramids? (LP)"""
-    P = contact.corners_C()
-    A_eq = np.zeros((6, 12))
-    A_ub = []
-    for i, p in enumerate(P):
-        A_eq[:3, 3 * i:3 * i + 3] = np.eye(3)
-        A_eq[3:, 3 * i:3 * i + 3] = [[0, -p[2], p[1]], [p[2], 0, -p[0]], [-p[1], p[0], 0]]
-        for j in (0, 1):
-            for s in (1.0, -1.0):
-                row = np.zeros(12)
-                row[3 * i + j], row[3 * i + 2] = s, -contact.mu
-                A_ub.append(row)
-    res = linprog(np.zeros(12), A_ub=np.array(A_ub), b_ub=np.zeros(len(A_ub)), A_eq=A_eq, b_eq=w,
-                  bounds=[(None, None), (None, None), (0, None)] * 4, method="highs")
-    return res.status == 0
-
-
 def test_contact_wrench_cone_is_the_set_of_corner_force_sums():
     """The 16 closed-form inequalities (Caron et al. 2015) accept exactly the wrenches that
     four corner forces inside friction pyramids can produce: decided by a linear program
@@ -129,7 +115,7 @@ def test_contact_wrench_cone_is_the_set_of_corner_force_sums():
         w = np.array([rng.normal(0, 60), rng.normal(0, 60), 300.0, rng.normal(0, 15), rng.normal(0, 30),
                       rng.normal(0, 15)])
         in_cone = bool(np.all(H @ w <= 1e-9))
-        assert in_cone == _realizable_by_corners(c, w), w
+        assert in_cone == realizable_by_corners(c, w), w
         inside += in_cone
     assert 150 < inside < 1350
 
@@ -211,17 +197,19 @@ def test_twist_trajopt_torques_within_strength_by_the_independent_kinetics(solve
 
 @pytest.mark.slow
 def test_twist_trajopt_carries_the_box_from_start_to_end_pose(solved_twist):
-    """The box starts at its start pose and ends at its end pose turned 45 degrees, at rest.
+    """The box starts at its start pose and ends at its end pose turned 45 degrees (to the
+    acceptance check's 1e-5 m and rad), at rest.
     By a separate plant at every frame: the right foot where it stood (to 1e-9 m: the pelvis
     is placed by it); at the program's points (even frames) the left heel and toe where they
     stood and the grips at the handles of the written box pose to 1e-5 m; everywhere within
     the per-frame checks' 1 mm."""
     task, result, sim = solved_twist
     load = sim.motion.load
-    np.testing.assert_allclose(load.p_WLoad[0], task.start_box_position_m, atol=1e-6)
-    np.testing.assert_allclose(load.p_WLoad[-1], task.end_box_position_m, atol=1e-6)
-    assert load.yaw_rad[0] == pytest.approx(0.0, abs=1e-6)
-    assert np.degrees(load.yaw_rad[-1]) == pytest.approx(task.twist_deg, abs=1e-4)
+    tol = ROW_TOL["box"]  # the acceptance check's, m and rad (SNOPT's own 1e-6 when it certifies)
+    np.testing.assert_allclose(load.p_WLoad[0], task.start_box_position_m, atol=tol)
+    np.testing.assert_allclose(load.p_WLoad[-1], task.end_box_position_m, atol=tol)
+    assert load.yaw_rad[0] == pytest.approx(0.0, abs=tol)
+    assert load.yaw_rad[-1] == pytest.approx(np.radians(task.twist_deg), abs=tol)
     v = sim.v_columns
     assert np.abs(v[0]).max() < 1e-9 and np.abs(v[-1]).max() < 1e-9
     sc = build_scene(SceneDescription.of_task(task, sim.motion.body).worker_only())
@@ -262,3 +250,47 @@ def test_twist_trajopt_keeps_the_arms_in_listings_plane(solved_twist):
             r = Rotation.from_matrix(R).as_rotvec()
             axis = plant.GetJointByName(f"shoulder_{s}_rotation").revolute_axis()
             assert abs(r @ axis) < 1e-4
+
+
+@pytest.mark.slow
+def test_kinetics_least_effort_split_is_a_better_split_the_program_allows(solved_twist):
+    """At every program point (frame 2c of the resample) the program's own torques and feet's
+    wrenches give the generalized forces without ground forces, tau_free = tau + B w (B the
+    feet's generalized-force maps at that posture, by the kinetics' plant). The kinetics'
+    least-effort split of that tau_free, with the program's cones (its CoP margin), is a
+    realizable split there: it supplies the same ground wrench (to 1e-6 N), each foot's share
+    inside the program's cone (to 1e-6 of body weight), no torque above its strength (the
+    split has no strength bound: one joint may go past the program's strength fraction while
+    the sum falls); and it needs no more leg effort than the program's own split. (Not equal:
+    SNOPT's stop is not optimal in the feet's wrenches; the kinetics report the motion's
+    loads with the better split.)"""
+    task, result, sim = solved_twist
+    kin = KineticsModel(sim.motion.body)
+    split = kin.least_effort()
+    nv = kin.plant.num_velocities()
+    strengths = joint_strengths(task.subject, JOINT_NAMES)
+    bw = kin.total_mass_kg * np.linalg.norm(kin.g_W)
+
+    def leg_effort(tau):
+        return sum((t / s.limit_for(t)) ** 2 for s, t in zip(strengths, tau[kin.v_joint])
+                   if s.joint.startswith(("hip", "knee", "ankle")))
+
+    for c, report in enumerate(result.knots):
+        kin.kinematics(sim.motion.q[2 * c], np.zeros(nv), np.zeros(nv))  # the point's posture
+        feet = kin.foot_wrench_maps(margin_m=result.options.cop_margin_m)
+        B = np.hstack([b for _, b in feet])
+        w_prog = report.foot_wrenches.reshape(-1)
+        tau_prog = np.zeros(nv)
+        tau_prog[kin.v_joint] = report.torque_Nm
+        tau_free = tau_prog + B @ w_prog
+        shares = split.split(tau_free, feet)
+        assert shares is not None, c
+        w_qp = np.concatenate([np.concatenate([cn.R_WC.T @ F, cn.R_WC.T @ (np.cross(cop - cn.p_WC, F) + [0, 0, tz])])
+                               for (cn, _), (_, F, cop, tz) in zip(feet, shares)])
+        tau_qp = tau_free - B @ w_qp
+        assert np.abs(tau_qp[kin.v_pelvis:kin.v_pelvis + 6]).max() < 1e-6, c
+        for k, (contact, _) in enumerate(feet):
+            assert np.all(contact.cone() @ w_qp[6 * k:6 * k + 6] <= 1e-6 * bw), (c, contact.side)
+        for s, t in zip(strengths, tau_qp[kin.v_joint]):
+            assert abs(t) <= s.limit_for(t), (c, s.joint)
+        assert leg_effort(tau_qp) <= leg_effort(tau_prog) + 1e-9, c

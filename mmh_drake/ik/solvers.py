@@ -13,6 +13,11 @@ from ..errors import SolverError
 FUNCTION_PRECISION = 1e-8
 #: SNOPT's INFO code for "current point cannot be improved".
 SNOPT_CANNOT_IMPROVE = 41
+#: SNOPT INFO codes of a stop at a point SNOPT could not certify (SNOPT 7 user's guide,
+#: section 8.6): 13 nonlinear infeasibilities minimized (to SNOPT's own feasibility
+#: tolerance), 31 and 32 iteration limits, 41-44 numerical difficulties. Whether that point
+#: is feasible is for an independent check of every row to say.
+SNOPT_STOPPED_AT_POINT = frozenset({13, 31, 32, 41, 42, 43, 44})
 
 
 @dataclass(frozen=True)
@@ -35,6 +40,11 @@ class SolverStatus:
     def cannot_improve(self) -> bool:
         """SNOPT stopped at a point it could not improve (INFO 41)."""
         return self.snopt_info == SNOPT_CANNOT_IMPROVE
+
+    @property
+    def stopped_at_point(self) -> bool:
+        """SNOPT stopped at a point without certifying it (:data:`SNOPT_STOPPED_AT_POINT`)."""
+        return self.snopt_info in SNOPT_STOPPED_AT_POINT
 
     def describe(self) -> str:
         """``kSolutionFound``; SNOPT's INFO code appended for a solver-specific failure."""

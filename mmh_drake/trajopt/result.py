@@ -25,7 +25,11 @@ class KnotReport:
     """One knot after the solve: ``violated`` (constraint row, amount in its unit) beyond
     the formulation's row tolerances, worst first; ``torque_ratio`` |tau| / strength at the
     formulation's torque joints; ``cop_margin_m`` the CoP's distance
-    inside the heel/toe edges; ``min_clearance_m`` the smallest box-body distance."""
+    inside the heel/toe edges; ``min_clearance_m`` the smallest box-body distance. The
+    whole-body formulation adds the program's values: ``torque_Nm`` (23,) in
+    :data:`~mmh_drake.body.joints.JOINT_NAMES` order and ``foot_wrenches`` (2, 6) each foot's
+    wrench (f (N), tau about the sole centre (N m)) in its contact frame
+    (:class:`~mmh_drake.dynamics.contact_cone.FootContact`), right foot first."""
 
     index: int
     time_s: float
@@ -33,6 +37,8 @@ class KnotReport:
     torque_ratio: np.ndarray
     cop_margin_m: float
     min_clearance_m: float
+    torque_Nm: np.ndarray | None = None
+    foot_wrenches: np.ndarray | None = None
 
     @property
     def success(self) -> bool:
@@ -90,10 +96,16 @@ class TrajoptResult:
 
     @property
     def success(self) -> bool:
-        """Solved: the solver succeeded, or SNOPT could not improve the point (INFO 41) and
-        every knot row holds (accepted feasible, optimality not certified, as the per-frame
-        IK does), and the knots are feasible."""
-        return (self.status.success or self.status.cannot_improve) and self.feasible
+        """Solved: every row holds by the independent check (:attr:`feasible`) and the
+        solver either succeeded or SNOPT stopped at a point it could not certify
+        (:attr:`~mmh_drake.ik.solvers.SolverStatus.stopped_at_point`: infeasibilities
+        minimized to its own tighter tolerance, an iteration limit, numerical difficulties):
+        accepted as feasible with optimality not certified, as the per-frame IK accepts
+        INFO 41, and said so (:meth:`describe_failure`, ``summary.json``'s
+        ``solution_result``). SNOPT's own "solution found" is no sharper a certificate of
+        optimality here: the feet's wrenches at its points can need well more leg effort
+        than the least the same motion allows (``tests/test_trajopt_whole_body.py``)."""
+        return (self.status.success or self.status.stopped_at_point) and self.feasible
 
     @property
     def violated(self) -> list[tuple[int, str, float]]:

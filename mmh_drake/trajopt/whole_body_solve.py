@@ -28,9 +28,10 @@ from .whole_body import WholeBodyLiftProblem
 #: A row counts as violated beyond these, by the binding's name before the point index:
 #: dynamics rows per body weight / per strength (1e-4: 0.07 N for a 70 kg worker, 0.02 N m
 #: at a 200 N m joint), grips and feet in m, the shoulder law in rad, clearances in m, the
-#: ground cone in body weights.
+#: ground cone in body weights, the points' ties to the spline (rad, rad/s, rad/s^2) and the
+#: box's start and end poses (m, rad).
 ROW_TOL = {"dynamics": 1e-4, "grips": 1e-5, "foot": 1e-5, "donders": 1e-5, "listing": 1e-5, "clearance": 1e-4,
-           "ground": 1e-5}
+           "ground": 1e-5, "spline": 1e-5, "box": 1e-5}
 
 #: SNOPT settings (see :func:`mmh_drake.trajopt.solve._solver` for the tolerances' reasons).
 SNOPT_SETTINGS = {"Major optimality tolerance": 1e-4, "Major feasibility tolerance": 1e-6,
@@ -122,17 +123,20 @@ def point_report(problem: WholeBodyLiftProblem, c: int, x: np.ndarray) -> KnotRe
     prog = problem.prog
     violated = []
     suffix = f"_{c}"
+    last = len(problem.t_points) - 1
+    own = {"box_start": c == 0, "box_end": c == last}  # the whole motion's end rows, at its end points
     for name, binding in problem.bindings.items():
-        if not name.endswith(suffix) or name.startswith(("spline_", "torque_", "strength_")):
+        if not (name.endswith(suffix) or own.get(name, False)) or name.startswith(("torque_", "strength_")):
             continue
         ev = binding.evaluator()
         values = ev.Eval(x[prog.FindDecisionVariableIndices(binding.variables())])
         excess = np.maximum(ev.lower_bound() - values, values - ev.upper_bound())
         kind = name.split("_")[0].split(".")[0]
+        name = name if name in own else name.removesuffix(suffix)
         tol = ROW_TOL.get(kind, 1e-5)
         worst = int(np.argmax(excess))
         if excess[worst] > tol:
-            violated.append((f"{name.removesuffix(suffix)}[{worst}]", float(excess[worst])))
+            violated.append((f"{name}[{worst}]", float(excess[worst])))
     tau = problem.tau_Nm(x[prog.FindDecisionVariableIndices(problem.tau[c])])
     ratio = np.array([abs(t) / s.limit_for(t) for t, s in zip(tau, problem.strengths)])
     grf = problem.grf_N(x[prog.FindDecisionVariableIndices(problem.grf[c])])
@@ -141,4 +145,4 @@ def point_report(problem: WholeBodyLiftProblem, c: int, x: np.ndarray) -> KnotRe
     d = clearance.evaluator().Eval(x[prog.FindDecisionVariableIndices(clearance.variables())])
     box_body = [v for v, k in zip(d, problem.clearance.kind) if k == "box-body"]
     return KnotReport(c, float(problem.t_points[c]), tuple(sorted(violated, key=lambda v: -v[1])), ratio,
-                      float(cop_margin), float(min(box_body)))
+                      float(cop_margin), float(min(box_body)), tau, grf.reshape(len(problem.contacts), -1))

@@ -115,7 +115,9 @@ def main(argv=None) -> int:
                       f"{r['l5s1_moment_peak_Nm']:8.1f} {r['l5s1_compression_peak_N']:7.0f} {r['stance_offset_m']:+8.3f} "
                       f"{r['total_s']:6.1f}  {r['verdict']}"
                       + ("" if r["success"] else f" {r['violated']}"), flush=True)
-        print(f"solved {sum(r['success'] for r in rows)}/{len(rows)}")
+        certified = sum(r["success"] and "INFO" not in r["verdict"] for r in rows)
+        print(f"solved {sum(r['success'] for r in rows)}/{len(rows)} ({certified} certified optimal by the solver, "
+              "the others accepted feasible by the independent check)")
         if args.json:
             with open(args.json, "w") as f:
                 json.dump(rows, f, indent=2, default=str)

@@ -63,6 +63,15 @@ def _frame(kin, q, v, vd, split, **kw):
     return kin.frame_dynamics(q, v, vd, LOAD_KG, **kw, split=split)
 
 
+def test_contact_wrench_round_trip(kin):
+    """wrench_C inverts floor_wrench: a wrench in the contact frame, written as force, CoP and
+    free moment on the floor and back, to 1e-9."""
+    kin.kinematics(*_state(kin, upper_body_motion=False))
+    contact = kin.foot_wrench_maps()[0][0]
+    w = np.array([12.0, -7.0, 400.0, 3.0, -5.0, 1.5])
+    np.testing.assert_allclose(contact.wrench_C(*contact.floor_wrench(w)), w, atol=1e-9)
+
+
 def test_least_effort_feet_supply_the_needed_wrench_and_can_each_supply_their_share(kin):
     """Zero whole-body residual (< 1e-6 N, N m against ~800 N of weight), and each foot's
     wrench is a sum of corner forces in its friction pyramids (LP, 1e-6 N of slack); the
@@ -75,9 +84,7 @@ def test_least_effort_feet_supply_the_needed_wrench_and_can_each_supply_their_sh
     contacts = {c.side: c for c, _ in kin.foot_wrench_maps()}
     for side, F_W, cop, tz in f.feet:
         c = contacts[side]
-        # The wrench about the sole centre, in the contact frame.
-        m_C = np.cross(cop - c.p_WC, F_W) + np.array([0.0, 0.0, tz])
-        w = np.concatenate([c.R_WC.T @ F_W, c.R_WC.T @ m_C])
+        w = c.wrench_C(F_W, cop, tz)  # about the sole centre, in the contact frame
         assert realizable_by_corners(c, w, tol=1e-6), (side, w)
         assert F_W[2] > 0.0
 
@@ -148,9 +155,7 @@ def test_least_effort_never_takes_more_effort_than_a_realizable_lever_rule(kin):
     lr = _frame(kin, q, v, vd, GroundSplit.LEVER_RULE)
     contacts = {c.side: c for c, _ in kin.foot_wrench_maps()}
     for side, F_W, cop, tz in lr.feet:
-        c = contacts[side]
-        m_C = np.cross(cop - c.p_WC, F_W) + np.array([0.0, 0.0, tz])
-        assert realizable_by_corners(c, np.concatenate([c.R_WC.T @ F_W, c.R_WC.T @ m_C]), tol=1e-6)
+        assert realizable_by_corners(contacts[side], contacts[side].wrench_C(F_W, cop, tz), tol=1e-6)
     assert _effort(kin, le.tau) <= _effort(kin, lr.tau) + 1e-9
     upper = [kin.v_joint[i] for i, j in enumerate(JOINT_NAMES) if j.startswith(("lumbar", "shoulder", "elbow"))]
     np.testing.assert_allclose(le.tau[upper], lr.tau[upper], atol=1e-6)

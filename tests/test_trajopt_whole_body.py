@@ -285,8 +285,7 @@ def test_kinetics_least_effort_split_is_a_better_split_the_program_allows(solved
         tau_free = tau_prog + B @ w_prog
         shares = split.split(tau_free, feet)
         assert shares is not None, c
-        w_qp = np.concatenate([np.concatenate([cn.R_WC.T @ F, cn.R_WC.T @ (np.cross(cop - cn.p_WC, F) + [0, 0, tz])])
-                               for (cn, _), (_, F, cop, tz) in zip(feet, shares)])
+        w_qp = np.concatenate([cn.wrench_C(F, cop, tz) for (cn, _), (_, F, cop, tz) in zip(feet, shares)])
         tau_qp = tau_free - B @ w_qp
         assert np.abs(tau_qp[kin.v_pelvis:kin.v_pelvis + 6]).max() < 1e-6, c
         for k, (contact, _) in enumerate(feet):

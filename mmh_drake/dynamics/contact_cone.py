@@ -82,6 +82,14 @@ class FootContact:
         w = np.asarray(w)
         return self.R_WC @ w[:3], self.R_WC @ w[3:]
 
+    def wrench_C(self, F_W, cop_W, free_moment_Nm: float) -> np.ndarray:
+        """The wrench (6,: f, tau about the centre, in C) of a ground force ``F_W`` (N) at
+        ``cop_W`` (m, W) with a free moment about the vertical (N m): the inverse of
+        :meth:`floor_wrench`."""
+        F_W = np.asarray(F_W, float)
+        m_C = np.cross(np.asarray(cop_W, float) - self.p_WC, F_W) + np.array([0.0, 0.0, free_moment_Nm])
+        return np.concatenate([self.R_WC.T @ F_W, self.R_WC.T @ m_C])
+
     def floor_wrench(self, w) -> tuple[np.ndarray, np.ndarray, float]:
         """A wrench w (6,) in C (floats) as the kinetics apply ground forces: force F_W (N),
         its centre of pressure on the sole's plane (m, W) and the free moment about the

@@ -162,6 +162,33 @@ def test_least_effort_never_takes_more_effort_than_a_realizable_lever_rule(kin):
     np.testing.assert_allclose(le.reactions["l5s1"][1], lr.reactions["l5s1"][1], atol=1e-6)
 
 
+def test_least_effort_within_a_strength_bound_keeps_the_legs_within_it(kin):
+    """With a bound on the legs' torques (a fraction of strength just below what the
+    unbounded least-effort split needs), the split keeps every changed torque within it, at
+    no less effort than without the bound; with a bound no split can meet, there is none."""
+    q, v, vd = _state(kin)
+    free = _frame(kin, q, v, vd, GroundSplit.LEVER_RULE, ground=None).tau
+    feet = kin.foot_wrench_maps()
+    split = kin.least_effort()
+    strengths = joint_strengths(kin.subject, JOINT_NAMES)
+    legs = [i for i, j in enumerate(JOINT_NAMES) if j.startswith(("hip", "knee", "ankle"))]
+
+    def leg_ratios(shares):
+        B = np.hstack([b for _, b in feet])
+        w = np.concatenate([c.wrench_C(F, cop, tz) for (c, _), (_, F, cop, tz) in zip(feet, shares)])
+        tau = (free - B @ w)[kin.v_joint]
+        return np.array([abs(tau[i]) / strengths[i].limit_for(tau[i]) for i in legs]), _effort(kin, free - B @ w)
+
+    ratios, effort = leg_ratios(split.split(free, feet))
+    bound = 0.9 * ratios.max()
+    bounded = split.split(free, feet, strength_fraction=bound)
+    assert bounded is not None
+    ratios_b, effort_b = leg_ratios(bounded)
+    assert ratios_b.max() <= bound + 1e-6
+    assert effort_b >= effort - 1e-9
+    assert split.split(free, feet, strength_fraction=1e-3) is None
+
+
 def test_least_effort_of_a_symmetric_posture_is_mirror_symmetric(kin):
     """A symmetric posture at rest with the load on the midline: the two feet carry mirror
     images (forces equal but for the sign of y, CoPs mirrored about the midline) to 1e-4 of

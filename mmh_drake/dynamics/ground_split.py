@@ -18,9 +18,12 @@ numbers); each foot's share is not determined by the motion (twelve unknowns). T
   it is the usual answer of optimization-based inverse dynamics to the indeterminate
   double support (the central nervous system taken to spare the weaker joints). Only the
   legs' torques depend on the split (the trunk and arms see the total), so it is a convex
-  quadratic program in twelve wrench values per frame. Where the soles cannot supply the
-  needed wrench (the needed CoP outside the feet, or more friction than mu), the frame
-  falls back on the lever rule and is counted (``KineticsResult.lever_rule_frames``).
+  quadratic program in twelve wrench values per frame. The split keeps every leg torque
+  within its strength where some split can (a person who can perform the motion within
+  strength would share the load so), else it is the least-effort split without that bound,
+  so torques beyond strength still show. Where the soles cannot supply the needed wrench at
+  all (the needed CoP outside the feet, or more friction than mu), the frame falls back on
+  the lever rule and is counted (``KineticsResult.lever_rule_frames``).
 
 :func:`default_ground_split` chooses by how the motion was made: least effort for motions
 of the trajectory optimization (their ground wrench is realizable by construction), the
@@ -81,7 +84,8 @@ class LeastEffortSplit:
         if not self._solver.available():
             raise SolverError("solver 'clarabel' is not available in this Drake build")
 
-    def split(self, tau_free: np.ndarray, feet: list[tuple[FootContact, np.ndarray]]):
+    def split(self, tau_free: np.ndarray, feet: list[tuple[FootContact, np.ndarray]],
+              strength_fraction: float | None = None):
         """The feet's wrenches, or None when the soles cannot supply the needed wrench.
 
         ``tau_free`` (nv,) the generalized forces of inverse dynamics without ground forces
@@ -89,7 +93,9 @@ class LeastEffortSplit:
         contact its :class:`~mmh_drake.dynamics.contact_cone.FootContact` (margin 0) and
         ``B`` (nv, 6): the generalized force of a unit wrench (f, tau) in its contact frame
         about its centre, so that the torques with ground forces are ``tau_free - sum B w``.
-        Returns ``[(side, F_W, cop_W, free_moment_Nm), ...]`` as
+        With ``strength_fraction`` every torque the split changes is also bounded by that
+        fraction of the joint's strength in its direction (None when no split keeps them
+        there). Returns ``[(side, F_W, cop_W, free_moment_Nm), ...]`` as
         :meth:`mmh_drake.dynamics.inverse_dynamics.KineticsModel.frame_dynamics` applies
         them: their sum supplies the pelvis rows exactly (to the solver's tolerance).
         """
@@ -110,7 +116,12 @@ class LeastEffortSplit:
         prog.AddLinearEqualityConstraint(
             Aeq=np.hstack([B_j[coupled] / scale[:, None], np.eye(n), -np.eye(n)]),
             beq=tau_j[coupled] / scale, vars=np.concatenate([w, up, un]))
-        prog.AddBoundingBoxConstraint(0.0, np.inf, np.concatenate([up, un]))
+        if strength_fraction is None:
+            prog.AddBoundingBoxConstraint(0.0, np.inf, np.concatenate([up, un]))
+        else:
+            limits = strength_fraction * np.concatenate([self.positive_Nm[coupled], self.negative_Nm[coupled]])
+            prog.AddBoundingBoxConstraint(np.zeros(2 * n), limits / np.concatenate([scale, scale]),
+                                          np.concatenate([up, un]))
         for k, (contact, _) in enumerate(feet):
             cone = contact.cone()
             prog.AddLinearConstraint(A=cone, lb=np.full(len(cone), -np.inf), ub=np.zeros(len(cone)),

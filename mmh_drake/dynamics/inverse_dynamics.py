@@ -313,8 +313,11 @@ class KineticsModel:
 
     def _least_effort_split(self, tau_free):
         """The least-effort split of the pelvis rows of ``tau_free`` between both soles at
-        the posture of ``self.context``, or None when the soles cannot supply them."""
-        return self.least_effort().split(tau_free, self.foot_wrench_maps())
+        the posture of ``self.context`` (within strength where possible), or None when the
+        soles cannot supply them."""
+        feet = self.foot_wrench_maps()
+        within = self.least_effort().split(tau_free, feet, strength_fraction=1.0)
+        return within if within is not None else self.least_effort().split(tau_free, feet)
 
     def _split(self, kin, F_W, M_O_W, floor_z, contact=None):
         """Lever-rule split of a ground wrench between the feet in ``contact`` (right, left)

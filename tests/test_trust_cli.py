@@ -77,6 +77,29 @@ def test_kinetics_uses_the_motions_subject_and_refuses_another(sim3, tmp_path, c
     assert "subject 3 (" in err and "subject 1 (" in err  # both subjects named
 
 
+def test_kinetics_ground_split_is_chosen_said_and_refused_with_plates(sim3, tmp_path, capsys):
+    """A per-frame IK motion is split by the lever rule unless --ground-split says otherwise;
+    the summary says which rule; the L5/S1 loads (from the trunk, arms and load above) do not
+    depend on it; --ground-split beside measured plates is refused in one line."""
+    lever, least = tmp_path / "lever", tmp_path / "least"
+    rc, _, err = run(capsys, "kinetics", sim3, "--out", lever)
+    assert rc == 0, err
+    rc, _, err = run(capsys, "kinetics", sim3, "--ground-split", "least-effort", "--out", least)
+    assert rc == 0, err
+    a, b = (json.loads((d / "kinetics_summary.json").read_text()) for d in (lever, least))
+    assert a["ground_split"] == "lever-rule" and a["lever_rule_frames"] == []
+    assert b["ground_split"] == "least-effort"
+    ka, kb = pd.read_csv(lever / "kinetics.csv"), pd.read_csv(least / "kinetics.csv")
+    np.testing.assert_allclose(ka["l5s1_compression_N"], kb["l5s1_compression_N"], rtol=1e-9, atol=1e-6)
+    rows = np.zeros((30, 13))
+    rows[:, 0] = np.linspace(0, 2.0, 30)
+    np.savetxt(tmp_path / "plates.csv", rows, delimiter=",")
+    out = tmp_path / "both"
+    rc, _, err = run(capsys, "kinetics", sim3, "--ground-split", "lever-rule", "--grf", tmp_path / "plates.csv",
+                     "--out", out)
+    assert_refused(rc, err, "--ground-split", out)
+
+
 def test_kinetics_refuses_joint_angles_in_degrees(sim3, tmp_path, capsys):
     motion = copy_motion(sim3, tmp_path / "deg")
     df = pd.read_csv(motion / "joint_angles.csv")

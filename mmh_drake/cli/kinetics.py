@@ -36,7 +36,7 @@ from ..dynamics.smoothing import CUTOFF_RANGE_HZ, DEFAULT_CUTOFF_HZ
 from ..errors import InputError, check_range
 from ..io.grf_files import read_grf_csv
 from ..io.kinetics_files import AGREEMENT_PNG, KINETICS_CSV, KINETICS_PNG, KINETICS_SUMMARY_JSON, kinetics_csv_table, \
-    ground_split_summary, write_kinetics_csv
+    ground_split_summary, write_kinetics_csv, write_kinetics_summary
 from ..io.measured_files import SUMMARY_FILE
 from ..io.motion_files import read_load_positions, read_motion
 from ..measured.ground import measured_grf
@@ -124,7 +124,7 @@ def run(args) -> int:
         summary = {"peaks": peaks, **ground_split_summary(result)}
         if agreement is not None:
             summary["l5s1_agreement"] = agreement
-        (tmp / KINETICS_SUMMARY_JSON).write_text(json.dumps(summary, indent=2) + "\n")
+        write_kinetics_summary(tmp / KINETICS_SUMMARY_JSON, summary)
         plot_kinetics(result, tmp / KINETICS_PNG, frame_ok=ok)
         if agreement is not None:
             plot_l5s1_agreement(result, tmp / AGREEMENT_PNG, title=f"{motion.label}: L5/S1 from above and below",

@@ -55,6 +55,8 @@ def ground_split_summary(result) -> dict:
             "lever_rule_frames": [int(k) for k in result.lever_rule_frames]}
 
 
-def write_kinetics_summary(path, peaks: dict | None) -> Path:
-    Path(path).write_text(json.dumps({"peaks": peaks}, indent=2) + "\n")
+def write_kinetics_summary(path, summary: dict) -> Path:
+    """``kinetics_summary.json``: ``summary`` (the peaks, :func:`ground_split_summary`'s
+    entries, the L5/S1 agreement with plates) as indented JSON."""
+    Path(path).write_text(json.dumps(summary, indent=2) + "\n")
     return Path(path)

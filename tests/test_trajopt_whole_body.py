@@ -185,10 +185,11 @@ def test_twist_trajopt_is_balanced_within_strength_at_its_points(solved_twist):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="measured: by the independent kinetics of the 45-frame resample (6 Hz "
-                   "smoothing-spline derivatives) the lumbar rotation reaches 1.03 of its (provisional) strength, "
-                   "between the points where the program holds it to 0.97; the program does not bound the "
-                   "torques between its points")
+@pytest.mark.xfail(strict=False, reason="the program bounds the torques at its points only (0.97 of strength), "
+                   "not between them; measured by the independent kinetics of the 45-frame resample: the lumbar "
+                   "rotation at 1.03 of its (provisional) strength between points in one environment, within "
+                   "strength in a fresh venv (which stop SNOPT reaches depends on the warm start's last bits), so "
+                   "neither outcome is guaranteed")
 def test_twist_trajopt_torques_within_strength_by_the_independent_kinetics(solved_twist):
     _, result, _ = solved_twist
     for joint, ratio in result.peak_torque_ratio.items():

@@ -13,8 +13,8 @@ from ..errors import SolverError
 FUNCTION_PRECISION = 1e-8
 #: SNOPT's INFO code for "current point cannot be improved".
 SNOPT_CANNOT_IMPROVE = 41
-#: SNOPT INFO codes of a stop at a point SNOPT could not certify (SNOPT 7 user's guide,
-#: section 8.6): 13 nonlinear infeasibilities minimized (to SNOPT's own feasibility
+#: SNOPT INFO codes of a stop at a point SNOPT could not certify (the INFO table of the SNOPT
+#: 7 user's guide): 13 nonlinear infeasibilities minimized (to SNOPT's own feasibility
 #: tolerance), 31 and 32 iteration limits, 41-44 numerical difficulties. Whether that point
 #: is feasible is for an independent check of every row to say.
 SNOPT_STOPPED_AT_POINT = frozenset({13, 31, 32, 41, 42, 43, 44})

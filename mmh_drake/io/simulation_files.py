@@ -25,7 +25,6 @@ import pandas as pd
 from ..analysis.niosh_lifting_equation import niosh_lifting_equation_for_task
 from ..analysis.peaks import kinetics_peaks
 from ..body.joints import CSV_POSITION_COLUMNS
-from ..dynamics.analyze import analyze_motion
 from ..dynamics.stance import stance_moment_peaks
 from ..plots.joint_angles import plot_joint_angles
 from ..plots.kinetics import plot_kinetics
@@ -99,7 +98,7 @@ def _write_files(result: SimulationResult, out: Path, html: bool, kinetics: bool
     # From the task (its box path, load and [niosh]), not the motion: the equation rates the job.
     summary["niosh_lifting_equation"] = niosh_lifting_equation_for_task(task).to_dict()
     if kinetics:
-        kin = analyze_motion(result.motion)
+        kin = result.kinetics()
         write_kinetics_csv(put(KINETICS_CSV), kin, frame_ok)
         summary["peaks"] = kinetics_peaks(kin, frame_ok)
         summary.update(ground_split_summary(kin))

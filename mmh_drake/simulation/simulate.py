@@ -22,6 +22,8 @@ from tqdm import tqdm
 
 from ..body.joints import CSV_POSITION_COLUMNS
 from ..body.model import BodyModel
+from ..dynamics.analyze import analyze_motion
+from ..dynamics.result import KineticsResult
 from ..dynamics.smoothing import smooth_derivatives
 from ..errors import InputError
 from ..ik.frame_ik import FrameIK
@@ -62,6 +64,11 @@ class SimulationResult:
     @property
     def time_s(self) -> np.ndarray:
         return self.motion.time_s
+
+    def kinetics(self) -> KineticsResult:
+        """The motion's kinetics (:func:`~mmh_drake.dynamics.analyze.analyze_motion`: its own
+        body, load and foot contacts, the split rule of its source)."""
+        return analyze_motion(self.motion)
 
     @property
     def q(self) -> np.ndarray:

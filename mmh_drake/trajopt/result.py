@@ -7,6 +7,7 @@ from enum import Enum
 
 import numpy as np
 
+from ..dynamics.result import KineticsResult
 from ..ik.report import FrameOutcome
 from ..ik.solvers import SolverStatus
 from ..motion.motion import Motion
@@ -84,6 +85,9 @@ class TrajoptResult:
     #: The formulation solved: "sagittal" (symmetric lifts, reduced coordinates) or
     #: "whole-body" (:mod:`mmh_drake.trajopt.whole_body`, any lift).
     formulation: str = "sagittal"
+    #: The kinetics of ``motion`` (:func:`~mmh_drake.dynamics.analyze.analyze_motion`), from
+    #: which the CoP margin and the peak torque ratios come; None when not computed.
+    kinetics: KineticsResult | None = None
 
     @property
     def knots_used(self) -> int:

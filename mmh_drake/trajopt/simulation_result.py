@@ -36,6 +36,11 @@ class TrajoptSimulationResult(SimulationResult):
         out.update(self.trajopt.summary())
         return out
 
+    def kinetics(self):
+        """The kinetics the trajectory optimization computed of this same motion (the
+        positions, load and contacts; only ``frame_ok`` was added), else computed here."""
+        return self.trajopt.kinetics if self.trajopt.kinetics is not None else super().kinetics()
+
 
 def simulation_result(result: TrajoptResult) -> TrajoptSimulationResult:
     """The :class:`TrajoptSimulationResult` of ``result``: per-frame reports of the
@@ -47,7 +52,7 @@ def simulation_result(result: TrajoptResult) -> TrajoptSimulationResult:
     description = SceneDescription.of_task(task, motion.body)
     sc = build_scene(description)
     plant, ctx = sc.plant, sc.plant_context
-    kin = analyze_motion(motion)
+    kin = result.kinetics if result.kinetics is not None else analyze_motion(motion)
     cop = kin.table["cop_support_margin_m"].to_numpy()
     handles = {"r": np.asarray(task.load.p_BoxHandleR), "l": np.asarray(task.load.p_BoxHandleL)}
     shift = np.array([result.stance_offset_m, 0.0, 0.0])

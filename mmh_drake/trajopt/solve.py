@@ -93,7 +93,7 @@ def solve_trajopt(task: Task, options: TrajoptOptions = TrajoptOptions(), solver
     v_columns = problem.coordinates.velocities(B0 @ Z, B1 @ Z)
     return TrajoptResult(task, options, solver, motion, SolverStatus.of(result), knots, costs, solve_s, build_s, warm_s,
                          problem.evaluations, z, float(np.nanmin(tau["cop_support_margin_m"])), peak, warm, attempts,
-                         offset, stance, v_columns)
+                         offset, stance, v_columns, kinetics=kin)
 
 
 def knot_report(problem: SagittalLiftProblem, k: int, z, stance_m: float = 0.0) -> KnotReport:

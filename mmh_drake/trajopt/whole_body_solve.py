@@ -105,16 +105,16 @@ def solve_whole_body(task: Task, options: TrajoptOptions = TrajoptOptions(), fra
     reports = tuple(point_report(problem, c, x) for c in range(len(problem.t_points)))
     n = task.frames if frames is None else frames
     motion, qd = sample_motion(problem, Z, n)
-    kin = analyze_motion(motion).table
-    peak = peak_torque_ratios(kin, problem.strengths)
+    kin = analyze_motion(motion)
+    peak = peak_torque_ratios(kin.table, problem.strengths)
     costs = {"torque": float(sum(problem.bindings[f"torque_{c}"].evaluator().Eval(result.GetSolution(
                  problem.tau[c]))[0] for c in range(len(problem.t_points)))),
              "acceleration": float(problem.bindings["acceleration"].evaluator().Eval(Z.reshape(-1))[0])}
     v_columns = problem.scene.columns.to_columns(qd)
     return TrajoptResult(task, options, TrajoptSolver.SNOPT, motion, SolverStatus.of(result), reports, costs,
                          solve_s, build_s, warm_s, problem.evaluations, Z,
-                         float(np.nanmin(kin["cop_support_margin_m"])), peak, warm, attempts, None, 0.0, v_columns,
-                         "whole-body")
+                         float(np.nanmin(kin.table["cop_support_margin_m"])), peak, warm, attempts, None, 0.0,
+                         v_columns, "whole-body", kin)
 
 
 def point_report(problem: WholeBodyLiftProblem, c: int, x: np.ndarray) -> KnotReport:

@@ -105,7 +105,7 @@ def validate_trial(trial, static, subject: Subject, load_mass_kg: float, box_tra
         sim = simulation_result(trajopt)
     else:
         sim = simulate_task(task, initial_posture=mt.initial_posture, body=measured.body, keep_going=True)
-    kin_s = analyze_motion(sim.motion)
+    kin_s = sim.kinetics()
     comparison = compare_motions(sim.motion, measured)
     peaks_m = _lift_peaks(kin_m, measured.frame_ok, mt.phase_s)
     peaks_s = _lift_peaks(kin_s, sim.motion.frame_ok, (sim.motion.time_s[0], sim.motion.time_s[-1]))

@@ -77,8 +77,8 @@ import signal, sys, time
 from mmh_drake import interrupts
 from mmh_drake.viz.meshcat import start_quiet_meshcat
 interrupts.install()
-print("ready", flush=True)
 try:
+    print("ready", flush=True)
     start_quiet_meshcat()
     time.sleep(0.5)
     print("swallowed", flush=True)

@@ -25,7 +25,7 @@ Decision variables
 
 Constraints per point (the knots and the midpoints between them: with the dynamics at the
 knots alone the motion between them is free to need a centre of pressure outside the feet;
-the kinematic equalities stand wherever the dynamics do, else the solver balances on a foot
+the kinematic rows stand wherever the dynamics do, else the solver balances on a foot
 moved off its place between the points where it is fixed)
 --------------------------------------------------------------------------------------
 * ``dynamics_<c>``: inverse dynamics of the worker with gravity, the load in the hands
@@ -43,10 +43,13 @@ moved off its place between the points where it is fixed)
 * ``clearance_<c>``: box vs both thighs, shanks, the pelvis and trunk (>= clearance +
   margin), box vs platform (>= 0, not at the last knot), body vs platform (>= clearance).
 
-* kinematic equalities (10 per point against 23 spline values per knot): ``foot_l_<c>``
+* kinematic rows (10 per point against 23 spline values per knot): ``foot_l_<c>``
   the left foot's sole points where they stood (the six rows of
   :data:`~mmh_drake.ik.constraints.FOOT_POINT_MASKS`; the right foot holds by
-  construction), ``grips_<c>`` the grips' distance and height difference those of the
+  construction), exactly at the knots and at the midpoints exactly too or, as an option,
+  within ``midpoint_foot_band_m`` (:data:`~mmh_drake.trajopt.problem.MIDPOINT_FOOT_BAND_M`:
+  equalities at every point nearly determine the legs' splines and leave SNOPT an
+  ill-conditioned basis), ``grips_<c>`` the grips' distance and height difference those of the
   handles (2 rows), the shoulder law
   (:func:`mmh_drake.ik.shoulder_law.add_listing_constraints`). Between the points the left
   foot and the grips' spacing drift by the interpolation error; the per-frame checks of the
@@ -95,7 +98,7 @@ from .problem import TECHNIQUE_PICKUP_BOUNDS_DEG, TrajoptOptions
 from ..body.strength import joint_strengths
 
 #: The foot whose pose places the pelvis (exact at every instant) and the other foot (held by
-#: equalities at the points).
+#: rows at the points).
 ANCHOR_FOOT, OTHER_FOOT = "foot_r", "l"
 
 
@@ -113,6 +116,8 @@ class WholeBodyLiftProblem:
         if task.walks:
             raise InputError("task", f"{task.name} is a {task.kind} task", "trajopt handles lifts (with or without a "
                                                                           "twist) so far")
+        if not options.midpoint_foot_band_m >= 0.0:
+            raise InputError("midpoint_foot_band_m", f"{options.midpoint_foot_band_m}", "0 or more (m)")
         self.task, self.options = task, options
         description = SceneDescription.of_task(task, body)
         self.scene = build_scene(description)
@@ -191,9 +196,11 @@ class WholeBodyLiftProblem:
                                                                  np.full(len(lower), np.inf), q,
                                                                  description=f"clearance_{c}")
             self.bindings[f"torque_{c}"] = prog.AddCost(self._torque_cost(w[c]), tau, description=f"torque_{c}")
-            # The kinematic equalities wherever the dynamics are imposed.
-            self.bindings[f"foot_{OTHER_FOOT}_{c}"] = prog.AddConstraint(self._other_foot_rows, np.zeros(6),
-                                                                         np.zeros(6), q,
+            # The kinematic rows wherever the dynamics are imposed; the left foot exact at
+            # the knots, within the band (0 by default) at the midpoints.
+            band = 0.0 if c % 2 == 0 else options.midpoint_foot_band_m
+            self.bindings[f"foot_{OTHER_FOOT}_{c}"] = prog.AddConstraint(self._other_foot_rows, np.full(6, -band),
+                                                                         np.full(6, band), q,
                                                                          description=f"foot_{OTHER_FOOT}_{c}")
             self.bindings[f"grips_{c}"] = prog.AddConstraint(self._grip_rows, np.zeros(2), np.zeros(2), q,
                                                              description=f"grips_{c}")

@@ -15,6 +15,7 @@ from mmh_drake.scene.builder import SceneDescription, build_scene
 from mmh_drake.simulation.simulate import simulate_task
 from mmh_drake.tasks.loader import load_task
 from mmh_drake.dynamics.contact_cone import FootContact
+from mmh_drake.errors import InputError
 from mmh_drake.trajopt.floating_base import velocities_and_accelerations
 from mmh_drake.trajopt.foot_rooted import FootRootedPositions
 from mmh_drake.trajopt.held_box import HeldBox
@@ -144,6 +145,48 @@ def test_dynamics_jacobian_equals_full_autodiff(twist_problem):
     np.testing.assert_allclose(J, ExtractGradient(ref), atol=1e-9 * np.abs(J).max())
 
 
+def left_foot_rows_on_the_spline(problem, guess, points):
+    """The left foot's rows at ``points`` as a linear map of the spline values Z (rows x
+    Z.size): the foot rows' AutoDiff Jacobian in q at the warm start times the basis row."""
+    Z = guess[problem.prog.FindDecisionVariableIndices(problem.Z.reshape(-1))].reshape(problem.Z.shape)
+    B0 = problem.basis.matrices(problem.t_points)[0]
+    rows = []
+    for c in points:
+        J = ExtractGradient(problem._other_foot_rows(InitializeAutoDiff(B0[c] @ Z).reshape(-1)))
+        rows.append(np.einsum("k,ij->ikj", B0[c], J).reshape(len(J), -1))  # d row / d Z[k, j]
+    return np.vstack(rows)
+
+
+def test_left_foot_rows_at_every_point_are_dependent_at_the_knots_alone_not():
+    """Why the left foot's rows are a structural problem, and what the midpoint band changes:
+    at the default 12 knots the foot's 6 rows at all 23 points on the legs' spline values
+    (12 coordinates x 12 values) are rank-deficient (138 rows, nearly as many as values),
+    while the rows at the interior knots alone have full rank and a moderate condition
+    number. (At the first and last knots the worker stands with the knees nearly straight,
+    where the leg's own Jacobian is nearly singular.) With a band the knots' rows stay
+    exact and the midpoints' get the band's bounds."""
+    task = load_task("twist_slow_20lb")
+    warm = simulate_task(task, frames=15, keep_going=True)
+    options = TrajoptOptions(midpoint_foot_band_m=5e-4)
+    problem = WholeBodyLiftProblem(task, options, body=warm.motion.body)
+    guess = warm_start(problem, warm.motion)
+    n = len(problem.t_points)
+    every = np.linalg.svd(left_foot_rows_on_the_spline(problem, guess, range(n)), compute_uv=False)
+    knots = np.linalg.svd(left_foot_rows_on_the_spline(problem, guess, range(2, n - 2, 2)), compute_uv=False)
+    assert (every > 1e-10 * every[0]).sum() < len(every)  # some rows exactly dependent
+    assert knots[-1] > 1e-4 * knots[0]  # full row rank, condition below 1e4
+    for c in range(n):
+        ev = problem.bindings[f"foot_l_{c}"].evaluator()
+        band = 0.0 if c % 2 == 0 else options.midpoint_foot_band_m
+        np.testing.assert_array_equal(ev.upper_bound(), np.full(6, band))
+        np.testing.assert_array_equal(ev.lower_bound(), np.full(6, -band))
+
+
+def test_a_negative_midpoint_band_is_refused():
+    with pytest.raises(InputError, match="midpoint_foot_band_m"):
+        WholeBodyLiftProblem(load_task("twist_slow_20lb"), TrajoptOptions(midpoint_foot_band_m=-1e-3))
+
+
 def test_warm_start_split_is_inside_the_cones(twist_problem):
     """The warm start's ground wrenches lie in their cones (what the solver starts from)."""
     problem, guess = twist_problem
@@ -202,8 +245,9 @@ def test_twist_trajopt_carries_the_box_from_start_to_end_pose(solved_twist):
     acceptance check's 1e-5 m and rad), at rest.
     By a separate plant at every frame: the right foot where it stood (to 1e-9 m: the pelvis
     is placed by it); at the program's points (even frames) the left heel and toe where they
-    stood and the grips at the handles of the written box pose to 1e-5 m; everywhere within
-    the per-frame checks' 1 mm."""
+    stood at the knots (frames 4k) and within the midpoint band at the midpoints, and the
+    grips at the handles of the written box pose, to 1e-5 m; everywhere within the per-frame
+    checks' 1 mm."""
     task, result, sim = solved_twist
     load = sim.motion.load
     tol = ROW_TOL["box"]  # the acceptance check's, m and rad (SNOPT's own 1e-6 when it certifies)
@@ -231,7 +275,9 @@ def test_twist_trajopt_carries_the_box_from_start_to_end_pose(solved_twist):
         errors.append((feet["r"], feet["l"], grips))
     errors = np.array(errors)
     assert errors[:, 0].max() < 1e-9
-    assert errors[::2, 1:].max() < 1e-5  # the left foot and the grips at every point
+    assert errors[::4, 1].max() < 1e-5  # the left foot at the knots
+    assert errors[2::4, 1].max() < result.options.midpoint_foot_band_m + 1e-5  # and at the midpoints
+    assert errors[::2, 2].max() < 1e-5  # the grips at every point
     assert errors[:, 1:].max() < 1e-3, errors[:, 1:].max(axis=0)
 
 

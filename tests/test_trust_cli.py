@@ -5,6 +5,7 @@ would); tests/test_trust_interrupt.py runs it as a real process."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import shutil
@@ -381,3 +382,21 @@ def test_keep_going_on_a_100_kg_box_marks_and_excludes_failed_frames(tmp_path, c
     assert level[peaks["niosh"]["verdict"]] == kin["niosh_level"][ok].max()
     assert f"{len(failed)} failed frame(s) excluded" in stdout
     assert f"{len(failed)} frame(s) failed" in err and "excluded from peaks" in err
+
+
+def test_trajopt_torques_above_strength_between_points_are_warned(tmp_path, capsys, monkeypatch):
+    """The program bounds torques at its points only; when the kinetics of the written motion
+    find a joint above its strength (here one ratio is raised on a real solve's result) the run
+    says which joint and how far, on stderr, and still writes its results."""
+    real = simulate_cli.solve_trajopt
+
+    def over(*args, **kwargs):
+        r = real(*args, **kwargs)
+        return dataclasses.replace(r, peak_torque_ratio={**r.peak_torque_ratio, "lumbar_flexion": 1.2})
+
+    monkeypatch.setattr(simulate_cli, "solve_trajopt", over)
+    out = tmp_path / "res"
+    rc, _, err = run(capsys, "simulate", "default", "--method", "trajopt", "--frames", "20", "--no-html", "--out", out)
+    assert rc == 0 and (out / "summary.json").exists()
+    warned = [line for line in err.splitlines() if "of its strength" in line]
+    assert len(warned) == 1 and "lumbar_flexion at 1.20 of its strength" in warned[0], err

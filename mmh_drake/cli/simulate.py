@@ -105,6 +105,12 @@ def _trajopt(task, args, posture):
         raise SolverError(trajopt.describe_failure())
     result = simulation_result(trajopt)
     print(trajopt.describe())
+    over = {j: r for j, r in trajopt.peak_torque_ratio.items() if r > 1.0}
+    if over:  # the program bounds torques at its points; the kinetics see every frame
+        worst = max(over, key=over.get)
+        print(f"mmh-drake simulate: warning: the motion needs {worst} at {over[worst]:.2f} of its strength "
+              f"({len(over)} joint(s) above strength; the program holds {trajopt.options.strength_fraction:.2f} at "
+              "its points only)", file=sys.stderr)
     return result
 
 

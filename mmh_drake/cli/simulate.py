@@ -105,8 +105,10 @@ def _trajopt(task, args, posture):
         raise SolverError(trajopt.describe_failure())
     result = simulation_result(trajopt)
     print(trajopt.describe())
-    over = {j: r for j, r in trajopt.peak_torque_ratio.items() if r > 1.0}
-    if over:  # the program bounds torques at its points; the kinetics see every frame
+    # The program bounds torques at its points only; the kinetics see every frame. 1.005: a
+    # split kept within strength by its QP may end a hair above 1.00, which is not "above".
+    over = {j: r for j, r in trajopt.peak_torque_ratio.items() if r >= 1.005}
+    if over:
         worst = max(over, key=over.get)
         print(f"mmh-drake simulate: warning: the motion needs {worst} at {over[worst]:.2f} of its strength "
               f"({len(over)} joint(s) above strength; the program holds {trajopt.options.strength_fraction:.2f} at "

@@ -157,7 +157,7 @@ def left_foot_rows_on_the_spline(problem, guess, points):
     return np.vstack(rows)
 
 
-def test_left_foot_rows_at_every_point_are_dependent_at_the_knots_alone_not():
+def test_left_foot_rows_are_dependent_at_all_points_not_at_the_interior_knots():
     """Why the left foot's rows are a structural problem, and what the midpoint band changes:
     at the default 12 knots the foot's 6 rows at all 23 points on the legs' spline values
     (12 coordinates x 12 values) are rank-deficient (138 rows, nearly as many as values),
@@ -199,8 +199,9 @@ def test_warm_start_split_is_inside_the_cones(twist_problem):
 #: Knots of the suite's whole-body solve: 6, not the default 12. At 12 knots SNOPT's stop on
 #: this task depends on the machine (solved in CI, INFO 44 with dynamics rows 2.5e-3 off in
 #: a fresh venv here, same code); at 6 knots none of the left foot's 66 rows is exactly
-#: dependent and the solve has succeeded in every run (31 s). The formulation and its code are the same.
-#: The motion is sampled at every point (knots and midpoints) and halfway between them.
+#: dependent and the solve has succeeded in every run (31 s). The formulation and its code
+#: are the same. The motion is sampled at every point (knots and midpoints) and halfway
+#: between them.
 SUITE_KNOTS = 6
 SUITE_FRAMES = 2 * (2 * SUITE_KNOTS - 1) - 1
 

@@ -196,12 +196,10 @@ def test_warm_start_split_is_inside_the_cones(twist_problem):
         assert values.max() <= 1e-6
 
 
-#: Knots of the suite's whole-body solve: 6, not the default 12. At 12 knots SNOPT's stop on
-#: this task depends on the machine (solved in CI, INFO 44 with dynamics rows 2.5e-3 off in
-#: a fresh venv here, same code); at 6 knots none of the left foot's 66 rows is exactly
-#: dependent and the solve has succeeded in every run (31 s). The formulation and its code
-#: are the same. The motion is sampled at every point (knots and midpoints) and halfway
-#: between them.
+#: Knots of the suite's whole-body solve: 6, not the default 12, whose SNOPT stop on this
+#: task depends on the machine; at 6 none of the left foot's rows is exactly dependent. Same
+#: formulation and code. The motion is sampled at every point (knots and midpoints) and
+#: halfway between them.
 SUITE_KNOTS = 6
 SUITE_FRAMES = 2 * (2 * SUITE_KNOTS - 1) - 1
 

@@ -31,7 +31,7 @@ def test_closed_leg_angles_are_those_that_placed_the_foot(worker):
     rng = np.random.default_rng(0)
     leg0 = ClosedChainLeg.of_plant(plant, ctx, "l")
     index = [plant.GetJointByName(n).position_start() for n in leg0.joint_names()]
-    lo = np.radians([-30, -40, -40, 3, -45, -14])
+    lo = np.radians([-30, -40, -40, np.degrees(MIN_KNEE_FLEXION_RAD) + 1.0, -45, -14])  # knee beyond its least
     hi = np.radians([115, 28, 40, 130, 18, 34])
     for _ in range(100):
         q = worker.q_standing.copy()

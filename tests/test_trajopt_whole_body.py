@@ -145,46 +145,42 @@ def test_dynamics_jacobian_equals_full_autodiff(twist_problem):
     np.testing.assert_allclose(J, ExtractGradient(ref), atol=1e-9 * np.abs(J).max())
 
 
-def left_foot_rows_on_the_spline(problem, guess, points):
-    """The left foot's rows at ``points`` as a linear map of the spline values Z (rows x
-    Z.size): the foot rows' AutoDiff Jacobian in q at the warm start times the basis row."""
+def equality_rows_on_the_spline(problem, guess, names):
+    """The point equalities ``names`` (binding name prefixes, e.g. "grips") at every point as
+    a linear map of the spline values Z (rows x Z.size): each binding's AutoDiff Jacobian in
+    the point's q at the warm start times the point's basis row."""
     Z = guess[problem.prog.FindDecisionVariableIndices(problem.Z.reshape(-1))].reshape(problem.Z.shape)
     B0 = problem.basis.matrices(problem.t_points)[0]
     rows = []
-    for c in points:
-        J = ExtractGradient(problem._other_foot_rows(InitializeAutoDiff(B0[c] @ Z).reshape(-1)))
-        rows.append(np.einsum("k,ij->ikj", B0[c], J).reshape(len(J), -1))  # d row / d Z[k, j]
+    for c in range(len(problem.t_points)):
+        q = InitializeAutoDiff(B0[c] @ Z).reshape(-1)
+        where = {v.get_id(): i for i, v in enumerate(problem.q[c])}
+        for name in names:
+            binding = problem.bindings[f"{name}_{c}"]
+            x = q[[where[v.get_id()] for v in binding.variables()]]
+            J = ExtractGradient(binding.evaluator().Eval(x))
+            rows.append(np.einsum("k,ij->ikj", B0[c], J).reshape(len(J), -1))  # d row / d Z[k, j]
     return np.vstack(rows)
 
 
-def test_left_foot_rows_are_dependent_at_all_points_not_at_the_interior_knots():
-    """Why the left foot's rows are a structural problem, and what the midpoint band changes:
-    at the default 12 knots the foot's 6 rows at all 23 points on the legs' spline values
-    (12 coordinates x 12 values) are rank-deficient (138 rows, nearly as many as values),
-    while the rows at the interior knots alone have full rank and a moderate condition
-    number. (At the first and last knots the worker stands with the knees nearly straight,
-    where the leg's own Jacobian is nearly singular.) With a band the knots' rows stay
-    exact and the midpoints' get the band's bounds."""
+def test_the_kinematic_equalities_are_independent_on_the_spline():
+    """The structural reason the left leg is closed in form: the equalities left at the points
+    (the grips' fit, Listing's plane for both arms) on the spline values of the default 12
+    knots have full row rank. (The left foot's six rows
+    at every point, as equalities on the legs' splines, had 138 rows of which 6 were exactly
+    dependent.) The closed leg's rows are inequalities: its joint ranges and its reach."""
     task = load_task("twist_slow_20lb")
     warm = simulate_task(task, frames=15, keep_going=True)
-    options = TrajoptOptions(midpoint_foot_band_m=5e-4)
-    problem = WholeBodyLiftProblem(task, options, body=warm.motion.body)
+    problem = WholeBodyLiftProblem(task, TrajoptOptions(), body=warm.motion.body)
     guess = warm_start(problem, warm.motion)
-    n = len(problem.t_points)
-    every = np.linalg.svd(left_foot_rows_on_the_spline(problem, guess, range(n)), compute_uv=False)
-    knots = np.linalg.svd(left_foot_rows_on_the_spline(problem, guess, range(2, n - 2, 2)), compute_uv=False)
-    assert (every > 1e-10 * every[0]).sum() < len(every)  # some rows exactly dependent
-    assert knots[-1] > 1e-4 * knots[0]  # full row rank, condition below 1e4
-    for c in range(n):
-        ev = problem.bindings[f"foot_l_{c}"].evaluator()
-        band = 0.0 if c % 2 == 0 else options.midpoint_foot_band_m
-        np.testing.assert_array_equal(ev.upper_bound(), np.full(6, band))
-        np.testing.assert_array_equal(ev.lower_bound(), np.full(6, -band))
-
-
-def test_a_negative_midpoint_band_is_refused():
-    with pytest.raises(InputError, match="midpoint_foot_band_m"):
-        WholeBodyLiftProblem(load_task("twist_slow_20lb"), TrajoptOptions(midpoint_foot_band_m=-1e-3))
+    names = ["grips", "donders_r", "donders_l"]
+    A = equality_rows_on_the_spline(problem, guess, names)
+    sv = np.linalg.svd(A, compute_uv=False)
+    assert len(sv) == 4 * len(problem.t_points) < A.shape[1]  # 2 grip rows, 2 shoulder rows per point
+    assert sv[-1] > 1e-8 * sv[0]  # full row rank: exactly dependent rows would be at rounding, ~1e-16
+    assert not any(name.startswith("foot_") for name in problem.bindings)
+    leg = problem.bindings["leg_l_3"].evaluator()
+    assert np.all(leg.lower_bound() < leg.upper_bound())
 
 
 def test_warm_start_split_is_inside_the_cones(twist_problem):
@@ -196,11 +192,11 @@ def test_warm_start_split_is_inside_the_cones(twist_problem):
         assert values.max() <= 1e-6
 
 
-#: Knots of the suite's whole-body solve: 6, not the default 12, whose SNOPT stop on this
-#: task depends on the machine; at 6 none of the left foot's rows is exactly dependent. Same
+#: Knots of the suite's whole-body solve: 8, not the default 12, which takes a core for 5 to
+#: 11 minutes; at 6 the resample left the closed leg's reach between the points. Same
 #: formulation and code. The motion is sampled at every point (knots and midpoints) and
 #: halfway between them.
-SUITE_KNOTS = 6
+SUITE_KNOTS = 8
 SUITE_FRAMES = 2 * (2 * SUITE_KNOTS - 1) - 1
 
 
@@ -231,10 +227,9 @@ def test_twist_trajopt_is_balanced_within_strength_at_its_points(solved_twist):
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=False, reason="the program bounds the torques at its points only (0.97 of strength), "
-                   "not between them; measured by the independent kinetics of the resample at 12 knots: the "
-                   "lumbar rotation at 1.03 of its (provisional) strength between points in one environment, "
-                   "within strength in another (which stop SNOPT reaches depends on the warm start's last bits); "
-                   "within strength at 6 knots here, so neither outcome is guaranteed")
+                   "not between them, where the independent kinetics of the resample can find more (on "
+                   "twist_fast_10lb at 12 knots 1.32 at the left shoulder's flexion); within strength on this "
+                   "task at 8 knots here, but nothing guarantees it")
 def test_twist_trajopt_torques_within_strength_by_the_independent_kinetics(solved_twist):
     _, result, _ = solved_twist
     for joint, ratio in result.peak_torque_ratio.items():
@@ -247,9 +242,9 @@ def test_twist_trajopt_carries_the_box_from_start_to_end_pose(solved_twist):
     acceptance check's 1e-5 m and rad), at rest.
     By a separate plant at every frame: the right foot where it stood (to 1e-9 m: the pelvis
     is placed by it); at the program's points (even frames) the left heel and toe where they
-    stood at the knots (frames 4k) and within the midpoint band at the midpoints, and the
-    grips at the handles of the written box pose, to 1e-5 m; everywhere within the per-frame
-    checks' 1 mm."""
+    stood (to 1e-9 m: the left leg follows the pelvis in closed form, within reach there),
+    and the grips at the handles of the written box pose, to 1e-5 m; everywhere within the
+    per-frame checks' 1 mm."""
     task, result, sim = solved_twist
     load = sim.motion.load
     tol = ROW_TOL["box"]  # the acceptance check's, m and rad (SNOPT's own 1e-6 when it certifies)
@@ -277,8 +272,7 @@ def test_twist_trajopt_carries_the_box_from_start_to_end_pose(solved_twist):
         errors.append((feet["r"], feet["l"], grips))
     errors = np.array(errors)
     assert errors[:, 0].max() < 1e-9
-    assert errors[::4, 1].max() < 1e-5  # the left foot at the knots
-    assert errors[2::4, 1].max() < result.options.midpoint_foot_band_m + 1e-5  # and at the midpoints
+    assert errors[::2, 1].max() < 1e-9  # the left foot at every point (its leg in closed form)
     assert errors[::2, 2].max() < 1e-5  # the grips at every point
     assert errors[:, 1:].max() < 1e-3, errors[:, 1:].max(axis=0)
 

@@ -84,15 +84,6 @@ TECHNIQUE_PICKUP_BOUNDS_DEG: dict[Technique, dict[str, tuple[float, float]]] = {
 #: binds first on the original tasks (39 mm on ``default``).
 STANCE_RANGE_M = 0.3
 
-#: How far (m) each of the left foot's sole-point rows may be off at the whole-body
-#: problem's midpoints (exact at the knots); by default 0, exact at every point. Equalities
-#: at all 2K - 1 points, 12K - 6 rows, act on the legs' 12 coordinates x K spline values
-#: only, so nearly square that at 12 knots 6 of them are exactly dependent and SNOPT often
-#: stops on INFO 13/44. A band (e.g. 5e-4, half the per-frame checks' 1 mm) has an interior
-#: and more twists solve, but the legs then move between the points where nothing is
-#: checked (see the README's twist figures), so it is an option, not the default.
-MIDPOINT_FOOT_BAND_M = 0.0
-
 
 @dataclass(frozen=True)
 class TrajoptOptions:
@@ -111,8 +102,7 @@ class TrajoptOptions:
     positions, like NIOSH's horizontal distance, are measured from the feet);
     ``whole_body_knots`` the knots of the whole-body problem (any lift that is not
     symmetric, :mod:`mmh_drake.trajopt.whole_body`), whose dynamics are imposed at the
-    knots and the midpoints between them; ``midpoint_foot_band_m`` how far the left foot's
-    sole points may be off at those midpoints (:data:`MIDPOINT_FOOT_BAND_M`)."""
+    knots and the midpoints between them."""
 
     knots: int = 25
     control_points: int = 10
@@ -124,7 +114,6 @@ class TrajoptOptions:
     free_stance: bool = False
     stance_range_m: float = STANCE_RANGE_M
     whole_body_knots: int = 12
-    midpoint_foot_band_m: float = MIDPOINT_FOOT_BAND_M
 
 
 @dataclass(frozen=True)

@@ -147,8 +147,7 @@ class TrajoptResult:
 
     def summary(self) -> dict:
         """The trajopt numbers of ``summary.json``."""
-        band = {"midpoint_foot_band_m": self.options.midpoint_foot_band_m} if self.formulation == "whole-body" else {}
-        return {"method": "trajopt", "trajopt_formulation": self.formulation, **band,
+        return {"method": "trajopt", "trajopt_formulation": self.formulation,
                 "trajopt_solver": self.solver.value, "knots": self.knots_used,
                 "control_points": self.knots_used + 4 if self.formulation == "whole-body" else self.options.control_points,
                 "solve_s": self.solve_s, "build_s": self.build_s,

@@ -1,22 +1,25 @@
 """The whole-lift optimal control problem in 3D (any lift, a twist included), as one Drake ``MathematicalProgram``.
 
 Where :mod:`mmh_drake.trajopt.problem` reduces a symmetric lift to six sagittal
-coordinates, this program keeps all 23 joint coordinates of the worker, so left and right,
-lateral bending and axial rotation are free. Two things follow from them rather than
-being splined beside them, so that they hold at every instant:
+coordinates, this program keeps the worker's joints, so left and right, lateral bending
+and axial rotation are free. Three things follow from the splined joints rather than being
+splined beside them, so that they hold at every instant:
 
 * the pelvis pose, from the right foot, which stands still
   (:class:`~mmh_drake.trajopt.foot_rooted.FootRootedPositions`);
+* the left leg's six joint angles, from the pelvis pose and the left foot, which stands
+  still too (:class:`~mmh_drake.trajopt.closed_chain_leg.ClosedChainLeg`, closed form);
 * the box pose, from the two hands that hold it
   (:class:`~mmh_drake.trajopt.held_box.HeldBox`: its yaw from the grips' direction, its
   centre from their midpoint); its path is an outcome of the hands'.
 
 Decision variables
 ------------------
-* ``Z`` (free, 23): rest-to-rest cubic B-spline values (:class:`RestSplineBasis`) of the
-  joint coordinates (plant order), as many free values per coordinate as knots.
+* ``Z`` (free, 17): rest-to-rest cubic B-spline values (:class:`RestSplineBasis`) of the
+  joint coordinates (plant order, the left leg's excepted), as many free values per
+  coordinate as knots.
 * per point c (the knots, c = 2 k, and the midpoints between them, ``t_points``):
-  ``q[c]``, ``qd[c]``, ``qdd[c]`` (23 each), the joint coordinates and rates tied to Z by
+  ``q[c]``, ``qd[c]``, ``qdd[c]`` (17 each), the joint coordinates and rates tied to Z by
   linear equalities (the spline at t_c); ``grf[c]`` (2 x 6) the ground wrench on each foot
   (force and moment about its sole centre, in its contact frame;
   :mod:`mmh_drake.dynamics.contact_cone`) in body weights (N / BW, N m / BW); ``tau[c]`` (23) the
@@ -43,17 +46,15 @@ moved off its place between the points where it is fixed)
 * ``clearance_<c>``: box vs both thighs, shanks, the pelvis and trunk (>= clearance +
   margin), box vs platform (>= 0, not at the last knot), body vs platform (>= clearance).
 
-* kinematic rows (10 per point against 23 spline values per knot): ``foot_l_<c>``
-  the left foot's sole points where they stood (the six rows of
-  :data:`~mmh_drake.ik.constraints.FOOT_POINT_MASKS`; the right foot holds by
-  construction), exactly at the knots and at the midpoints exactly too or, as an option,
-  within ``midpoint_foot_band_m`` (:data:`~mmh_drake.trajopt.problem.MIDPOINT_FOOT_BAND_M`:
-  equalities at every point nearly determine the legs' splines and leave SNOPT an
-  ill-conditioned basis), ``grips_<c>`` the grips' distance and height difference those of the
-  handles (2 rows), the shoulder law
-  (:func:`mmh_drake.ik.shoulder_law.add_listing_constraints`). Between the points the left
-  foot and the grips' spacing drift by the interpolation error; the per-frame checks of the
-  resampled motion report it.
+* kinematic rows: ``leg_l_<c>`` the closed leg's six angles within their joint ranges and
+  its foot within reach (its ``reach_cosine`` at most cos of the least knee flexion,
+  :data:`~mmh_drake.trajopt.closed_chain_leg.MIN_KNEE_FLEXION_RAD`; the right knee's
+  spline values have the same least flexion), ``grips_<c>`` the grips' distance and height
+  difference those of the handles (2 rows), the shoulder law
+  (:func:`mmh_drake.ik.shoulder_law.add_listing_constraints`). Both feet hold by
+  construction; between the points the grips' spacing drifts by the interpolation error and
+  the closed leg's ranges are unchecked; the per-frame checks of the resampled motion report
+  it.
 
 Over the whole motion
 ---------------------
@@ -83,7 +84,6 @@ from scipy.optimize import minimize
 from ..body.joints import FLOATING_JOINT, JOINT_NAMES, SIDES
 from ..dynamics.ground_reaction import wrench_to_cop
 from ..errors import InputError
-from ..ik.constraints import FOOT_POINT_MASKS, foot_targets
 from ..ik.shoulder_law import add_listing_constraints
 from ..scene.builder import SceneDescription, build_scene
 from ..scene.support import polygon_margin, support_polygon
@@ -97,15 +97,15 @@ from .parametrization import RestSplineBasis
 from .problem import TECHNIQUE_PICKUP_BOUNDS_DEG, TrajoptOptions
 from ..body.strength import joint_strengths
 
-#: The foot whose pose places the pelvis (exact at every instant) and the other foot (held by
-#: rows at the points).
+#: The foot whose pose places the pelvis and the side whose leg follows the pelvis (both feet
+#: exact at every instant).
 ANCHOR_FOOT, OTHER_FOOT = "foot_r", "l"
 
 
 class WholeBodyLiftProblem:
     """The program of one lift task (symmetric or not) with both feet in contact.
 
-    ``prog`` and its variables (``Z`` (free, 23) spline values of the joint coordinates;
+    ``prog`` and its variables (``Z`` (free, 17) spline values of the joint coordinates;
     ``q``, ``qd``, ``qdd`` (joint coordinates and rates), ``grf``, ``tau``: lists per
     point), the ``basis``, knot times ``t_knots``, point times ``t_points``, the
     ``bindings`` by name, ``strengths`` (per joint of
@@ -116,8 +116,6 @@ class WholeBodyLiftProblem:
         if task.walks:
             raise InputError("task", f"{task.name} is a {task.kind} task", "trajopt handles lifts (with or without a "
                                                                           "twist) so far")
-        if not options.midpoint_foot_band_m >= 0.0:
-            raise InputError("midpoint_foot_band_m", f"{options.midpoint_foot_band_m}", "0 or more (m)")
         self.task, self.options = task, options
         description = SceneDescription.of_task(task, body)
         self.scene = build_scene(description)
@@ -140,8 +138,9 @@ class WholeBodyLiftProblem:
         self.plant_ad = plant.ToAutoDiffXd()
         self.context_ad = self.plant_ad.CreateDefaultContext()
         self.forces_ad = MultibodyForces_[AutoDiffXd](self.plant_ad)
-        self.rooted = rooted = FootRootedPositions(plant, self.plant_ad, ws.q_standing, ANCHOR_FOOT)
-        self.nj = nj = rooted.num_joint_coordinates  # q without the floating joint (plant order)
+        self.rooted = rooted = FootRootedPositions(plant, self.plant_ad, ws.q_standing, ANCHOR_FOOT,
+                                                   closed_leg=OTHER_FOOT)
+        self.nj = nj = rooted.num_joint_coordinates  # q without the floating joint and the left leg
         self.g_W = np.asarray(plant.gravity_field().gravity_vector(), float)
         self.body_weight_N = float(-self.g_W[2] * plant.CalcTotalMass(ctx, [ws.instance]))
         self.mass_kg = float(task.load.mass_kg)
@@ -156,9 +155,6 @@ class WholeBodyLiftProblem:
         self.strengths = joint_strengths(task.subject, JOINT_NAMES)
         self.torque_scale_Nm = np.array([max(s.positive_Nm, s.negative_Nm) for s in self.strengths])
         self.clearance = BoxPoseClearance(self.scene)
-        targets = foot_targets(plant, ctx, [OTHER_FOOT])[OTHER_FOOT]
-        self.other_foot = [(self.plant_ad.GetFrameByName(f"{point}_{OTHER_FOOT}"), np.flatnonzero(mask),
-                            np.asarray(targets[point])[np.flatnonzero(mask)]) for point, mask in FOOT_POINT_MASKS]
 
         self.prog = prog = MathematicalProgram()
         self.Z = prog.NewContinuousVariables(nf, nj, "z")
@@ -171,7 +167,11 @@ class WholeBodyLiftProblem:
         lo_tau = np.array([-f * s.negative_Nm for s in self.strengths]) / self.torque_scale_Nm
         hi_tau = np.array([f * s.positive_Nm for s in self.strengths]) / self.torque_scale_Nm
         column = {int(i): c for c, i in enumerate(rooted.joint_coordinates(np.arange(nq)))}  # q index -> Z column
-        index = {n: column[plant.GetJointByName(n).position_start()] for n in JOINT_NAMES}
+        index = {n: column[plant.GetJointByName(n).position_start()] for n in JOINT_NAMES
+                 if plant.GetJointByName(n).position_start() in column}
+        lo_q, hi_q = plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()
+        leg_lo = np.append(lo_q[rooted.leg_index], -1.0)
+        leg_hi = np.append(hi_q[rooted.leg_index], rooted.leg.max_reach_cosine())
         last = len(self.t_points) - 1
         for c, t in enumerate(self.t_points):
             B0, B1, B2 = (b[0] for b in self.basis.matrices(t))
@@ -196,12 +196,10 @@ class WholeBodyLiftProblem:
                                                                  np.full(len(lower), np.inf), q,
                                                                  description=f"clearance_{c}")
             self.bindings[f"torque_{c}"] = prog.AddCost(self._torque_cost(w[c]), tau, description=f"torque_{c}")
-            # The kinematic rows wherever the dynamics are imposed; the left foot exact at
-            # the knots, within the band (0 by default) at the midpoints.
-            band = 0.0 if c % 2 == 0 else options.midpoint_foot_band_m
-            self.bindings[f"foot_{OTHER_FOOT}_{c}"] = prog.AddConstraint(self._other_foot_rows, np.full(6, -band),
-                                                                         np.full(6, band), q,
-                                                                         description=f"foot_{OTHER_FOOT}_{c}")
+            # The kinematic rows wherever the dynamics are imposed: the closed leg within its
+            # joint ranges and its foot within reach, the grips on the handles.
+            self.bindings[f"leg_{OTHER_FOOT}_{c}"] = prog.AddConstraint(self._closed_leg_rows, leg_lo, leg_hi, q,
+                                                                        description=f"leg_{OTHER_FOOT}_{c}")
             self.bindings[f"grips_{c}"] = prog.AddConstraint(self._grip_rows, np.zeros(2), np.zeros(2), q,
                                                              description=f"grips_{c}")
             for name, b in add_listing_constraints(prog, q, index, task.listing_law).items():
@@ -211,7 +209,10 @@ class WholeBodyLiftProblem:
         z = self.Z.reshape(-1)
         self.bindings["acceleration"] = prog.AddQuadraticCost(2.0 * options.acceleration_weight * G,
                                                               np.zeros(len(z)), z, is_convex=True)
-        lo, hi = (rooted.joint_coordinates(b) for b in (plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()))
+        lo, hi = (rooted.joint_coordinates(b) for b in (lo_q, hi_q))
+        # Both knees flexed at least the closed leg's least flexion (its singular point).
+        knee_r = column[plant.GetJointByName(f"knee_{ANCHOR_FOOT[-1]}_flexion").position_start()]
+        lo[knee_r] = max(lo[knee_r], rooted.leg.min_knee_flexion_rad)
         self.bindings["joint_limits"] = prog.AddBoundingBoxConstraint(np.tile(lo, nf), np.tile(hi, nf), z)
         self.box_start = np.append(task.start_box_position_m, 0.0)
         self.box_end = np.append(task.end_box_position_m, math.radians(task.twist_deg))
@@ -228,10 +229,16 @@ class WholeBodyLiftProblem:
             q0 = rooted.joint_coordinates(ws.columns.to_q(np.asarray(initial_columns, float)))
             self.initial_q = q0 = np.clip(q0, lo, hi)
             self.bindings["initial_posture"] = prog.AddBoundingBoxConstraint(q0, q0, self.Z[0])
+        leg_names = rooted.leg.joint_names()
         for name, (a, b) in TECHNIQUE_PICKUP_BOUNDS_DEG[options.technique].items():
-            cols = [index[c] for c in _technique_columns(name)]
+            cols = [index[c] for c in _technique_columns(name) if c in index]
             self.bindings[f"technique:{name}"] = prog.AddBoundingBoxConstraint(np.radians(a), np.radians(b),
                                                                                self.Z[0, cols])
+            for joint in (c for c in _technique_columns(name) if c in leg_names):
+                k = leg_names.index(joint)
+                self.bindings[f"technique:{joint}"] = prog.AddConstraint(
+                    lambda q, k=k: self._closed_leg_rows(q)[k:k + 1], [math.radians(a)], [math.radians(b)],
+                    self.q[0], description=f"technique:{joint}")
 
     # --- construction helpers ----------------------------------------------------------
 
@@ -400,12 +407,12 @@ class WholeBodyLiftProblem:
         out = self.held.fit_rows(p["r"], p["l"])
         return out if q.dtype == object else ExtractValue(out).reshape(-1)
 
-    def _other_foot_rows(self, q):
-        """The other foot's sole points where they stood (m; the rows of
-        :data:`~mmh_drake.ik.constraints.FOOT_POINT_MASKS`: heel x, y, z, toe y, z, lateral z)."""
-        self.plant_ad.SetPositions(self.context_ad, self.rooted.positions(_ad(q)))
-        out = np.concatenate([frame.CalcPoseInWorld(self.context_ad).translation()[rows] - target
-                              for frame, rows, target in self.other_foot])
+    def _closed_leg_rows(self, q):
+        """The closed leg's six joint angles (rad, :data:`LEG_JOINTS` order) and its
+        ``reach_cosine`` at joint coordinates q."""
+        q_ad = _ad(q)
+        angles = self.rooted.positions(q_ad)[self.rooted.leg_index]
+        out = np.append(angles, self.rooted.leg_reach_cosine(q_ad))
         return out if q.dtype == object else ExtractValue(out).reshape(-1)
 
     def _box_pose_rows(self, target: np.ndarray):

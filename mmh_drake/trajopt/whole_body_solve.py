@@ -27,10 +27,11 @@ from .whole_body import WholeBodyLiftProblem
 
 #: A row counts as violated beyond these, by the binding's name before the point index:
 #: dynamics rows per body weight / per strength (1e-4: 0.07 N for a 70 kg worker, 0.02 N m
-#: at a 200 N m joint), grips and feet in m, the shoulder law in rad, clearances in m, the
+#: at a 200 N m joint), grips in m, the shoulder law in rad, the closed leg's joint ranges in
+#: rad and its reach cosine (1e-5 of it: 2 um at the hip-ankle distance), clearances in m, the
 #: ground cone in body weights, the points' ties to the spline (rad, rad/s, rad/s^2) and the
 #: box's start and end poses (m, rad).
-ROW_TOL = {"dynamics": 1e-4, "grips": 1e-5, "foot": 1e-5, "donders": 1e-5, "listing": 1e-5, "clearance": 1e-4,
+ROW_TOL = {"dynamics": 1e-4, "grips": 1e-5, "leg": 1e-5, "donders": 1e-5, "listing": 1e-5, "clearance": 1e-4,
            "ground": 1e-5, "spline": 1e-5, "box": 1e-5}
 
 #: SNOPT settings (see :func:`mmh_drake.trajopt.solve._solver` for the tolerances' reasons).

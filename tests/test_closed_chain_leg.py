@@ -82,7 +82,8 @@ def test_rooted_positions_hold_both_feet_at_every_posture(worker, rooted):
     for _ in range(30):
         qj = qj0 + rng.normal(0.0, 0.05, len(qj0))
         q = r.positions(qj)
-        assert r.leg_reach_cosine(qj) < r.leg.max_reach_cosine()
+        X_WP = r.pelvis_pose(qj)
+        assert r.leg.reach_cosine(X_WP.rotation().matrix(), X_WP.translation()) < r.leg.max_reach_cosine()
         plant.SetPositions(ctx, q)
         feet = np.array([f.CalcPoseInWorld(ctx).translation() for f in frames])
         np.testing.assert_allclose(feet, standing, atol=1e-12)

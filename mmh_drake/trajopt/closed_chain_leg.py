@@ -137,7 +137,7 @@ class ClosedChainLeg:
         pose with the pelvis at (R_WP (3, 3), p_WP (3,)), W."""
         l1, l2, m = self.thigh_m, self.shank_m, self.m
         e = self._hip_from_ankle_F(R_WP, p_WP)
-        c = (e.dot(e) - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)
+        c = self.reach_cosine(R_WP, p_WP)
         c_max = self.max_reach_cosine()
         if _value(c) > c_max:
             c = c_max + 0.0 * c

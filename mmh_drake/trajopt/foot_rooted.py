@@ -84,12 +84,6 @@ class FootRootedPositions:
         plant.SetPositions(ctx, q)
         return X_WA @ plant.CalcRelativeTransform(ctx, A, P)
 
-    def leg_reach_cosine(self, q_joints):
-        """The closed leg's ``reach_cosine`` at joint coordinates q_j (at most
-        cos(minimum knee flexion) for the foot to be held)."""
-        X_WP = self.pelvis_pose(q_joints)
-        return self.leg.reach_cosine(X_WP.rotation().matrix(), X_WP.translation())
-
     def positions(self, q_joints):
         """q (nq,) from the joint coordinates q_j."""
         q_joints = np.asarray(q_joints)

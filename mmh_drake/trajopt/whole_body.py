@@ -410,9 +410,10 @@ class WholeBodyLiftProblem:
     def _closed_leg_rows(self, q):
         """The closed leg's six joint angles (rad, :data:`LEG_JOINTS` order) and its
         ``reach_cosine`` at joint coordinates q."""
-        q_ad = _ad(q)
-        angles = self.rooted.positions(q_ad)[self.rooted.leg_index]
-        out = np.append(angles, self.rooted.leg_reach_cosine(q_ad))
+        X_WP = self.rooted.pelvis_pose(_ad(q))
+        R_WP, p_WP = X_WP.rotation().matrix(), X_WP.translation()
+        leg = self.rooted.leg
+        out = np.append(leg.angles(R_WP, p_WP), leg.reach_cosine(R_WP, p_WP))
         return out if q.dtype == object else ExtractValue(out).reshape(-1)
 
     def _box_pose_rows(self, target: np.ndarray):

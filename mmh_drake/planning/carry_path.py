@@ -71,6 +71,11 @@ class WalkingTaskPlan:
     set_down: BoxPath
     footsteps: FootstepPlan
     hold_m: np.ndarray
+    #: The handling phases as lifts of their own (kind lift, no walk): ``lift_task`` from the
+    #: start box to the hold, standing at the start; ``set_down_task`` from the hold to the
+    #: end box, in the final stance's frame (the platform shifted back by ``walk_offset_m``).
+    lift_task: Task
+    set_down_task: Task
 
     @property
     def walk_offset_m(self) -> np.ndarray:
@@ -97,10 +102,13 @@ class WalkingTaskPlan:
 
 
 def plan_walking_task(task: Task, frames: int | None = None, geometry: BodyGeometry | None = None,
-                      half_step_width_m: float | None = None) -> WalkingTaskPlan:
+                      half_step_width_m: float | None = None, initiation_s: float = 0.0,
+                      termination_s: float = 0.0) -> WalkingTaskPlan:
     """Plan the lift, the footsteps and the set-down of a step or carry ``task`` at
     ``frames`` frames (default the task's, 100). ``half_step_width_m`` is the feet's
     lateral offset (default the hip joints', :attr:`BodyGeometry.hip_half_width_m`).
+    ``initiation_s`` and ``termination_s`` lengthen the walk's first and last double support
+    (s; :func:`mmh_drake.planning.gait.plan_footsteps`).
     Raises SolverError if a handling path would hit the floor or the platform."""
     if task.walk is None:
         raise InputError("task", f"{task.name} is a {task.kind} task, not a step or carry", "kind step or carry")
@@ -130,12 +138,14 @@ def plan_walking_task(task: Task, frames: int | None = None, geometry: BodyGeome
     set_down = plan_box_path(set_task, 10, g)
     w = g.hip_half_width_m if half_step_width_m is None else half_step_width_m
     steps = plan_footsteps(walk.distance_m, task.subject.stature_m, walk.speed_m_per_s, t_lift,
-                           half_step_width_m=w, lead_foot=walk.lead_foot)
+                           half_step_width_m=w, lead_foot=walk.lead_foot, initiation_s=initiation_s,
+                           termination_s=termination_s)
     t_walk_end = steps.end_time_s
     total = t_walk_end + t_set
     t = np.linspace(0.0, total, int(n))
     phase = np.where(t <= t_lift, "lift", np.where(t < t_walk_end, "walk", "set_down"))
-    return WalkingTaskPlan(task, t, phase, t_lift, t_walk_end, total, lift, set_down, steps, hold)
+    return WalkingTaskPlan(task, t, phase, t_lift, t_walk_end, total, lift, set_down, steps, hold, lift_task,
+                           set_task)
 
 
 def hold_travel_m(task: Task, geometry: BodyGeometry | None = None) -> tuple[float, float]:

@@ -30,6 +30,17 @@ period ``T = 60 / f`` s, made of one double-support period ``DS T`` followed by 
 ``(1 - DS) T`` of the moving foot, so each full gait cycle (two steps, heel strike to heel
 strike of one foot) has double support ``DS`` of its duration. The first step (from
 standing), the shortened last step and the closing step keep that timing.
+
+Gait initiation and termination (``initiation_s``, ``termination_s`` of
+:func:`plan_footsteps`; 0 unless asked for): a walk that must be dynamically balanced cannot
+leave one foot 0.1 s after standing still, since the body's weight has to be shifted over the
+other foot first, nor stop dead at the closing step's heel strike. Standing before the first
+toe off lasts that much longer, and so does the double support after the last heel strike.
+People take about 0.5-0.6 s from the first postural adjustment to the first toe off (Jian, Y.,
+Winter, D. A., Ishac, M. G. & Gilchrist, L. (1993). Trajectory of the body COG and COP during
+initiation and termination of gait. *Gait & Posture* 1(1), 9-22); the defaults of the
+trajectory optimization's walk (:data:`INITIATION_S`, :data:`TERMINATION_S`) are model choices
+in that range.
 """
 
 from __future__ import annotations
@@ -56,6 +67,10 @@ DISTANCE_RANGE_M = (0.05, 100.0)
 MIN_LAST_STEP_FRACTION = 0.5
 HALF_STEP_WIDTH_RANGE_M = (0.0, 0.3)
 FEET = ("r", "l")  # the order of the columns of feet_in_contact
+#: Extra standing before the first toe off and after the last heel strike (s) of a walk that is
+#: dynamically balanced (the trajectory optimization's); see the module doc (Jian et al. 1993).
+INITIATION_S = 0.5
+TERMINATION_S = 0.5
 
 
 @dataclass(frozen=True)
@@ -171,7 +186,8 @@ def gait_parameters(speed_m_per_s: float, stature_m: float,
 
 def plan_footsteps(distance_m: float, stature_m: float, speed_m_per_s: float = DEFAULT_SPEED_M_PER_S,
                    start_time_s: float = 0.0, *, half_step_width_m: float, lead_foot: str = "r",
-                   double_support_fraction: float = DOUBLE_SUPPORT_FRACTION) -> FootstepPlan:
+                   double_support_fraction: float = DOUBLE_SUPPORT_FRACTION, initiation_s: float = 0.0,
+                   termination_s: float = 0.0) -> FootstepPlan:
     """Footprints and their timing for walking ``distance_m`` straight ahead (W's +x).
 
     The feet start side by side at y = +-``half_step_width_m`` (pass the model's foot
@@ -179,13 +195,16 @@ def plan_footsteps(distance_m: float, stature_m: float, speed_m_per_s: float = D
     first; footprints alternate at the planned step length, the last one shortened to land
     at ``distance_m`` (when that would leave less than half a step, the last two share the
     remainder equally), and a closing step brings the other foot beside it. Heel strikes
-    follow one another every step period from ``start_time_s`` (s); see the module
-    docstring for the timing.
+    follow one another every step period from ``start_time_s`` (s) plus ``initiation_s``,
+    and the walk ends ``termination_s`` after the last double support (both s, 0 to 5); see
+    the module docstring for the timing.
     """
     d = check_range("distance_m", distance_m, *DISTANCE_RANGE_M, "m")
     w = check_range("half_step_width_m", half_step_width_m, *HALF_STEP_WIDTH_RANGE_M, "m")
     t0 = check_range("start_time_s", start_time_s, 0.0, 1e6, "s")
     _check_foot("lead_foot", lead_foot)
+    t_init = check_range("initiation_s", initiation_s, 0.0, 5.0, "s")
+    t_term = check_range("termination_s", termination_s, 0.0, 5.0, "s")
     gait = gait_parameters(speed_m_per_s, stature_m, double_support_fraction)
     L, T, t_ds = gait.step_length_m, gait.step_period_s, gait.double_support_duration_s
     # A small tolerance so that a distance of exactly k step lengths takes k steps, not k + 1.
@@ -199,9 +218,9 @@ def plan_footsteps(distance_m: float, stature_m: float, speed_m_per_s: float = D
     other = FEET[1 - FEET.index(lead_foot)]
     feet = [lead_foot if k % 2 == 0 else other for k in range(n + 1)]
     y_of = {"r": -w, "l": w}
-    heel_strike = [t0 + k * T for k in range(1, n + 2)]
+    heel_strike = [t0 + t_init + k * T for k in range(1, n + 2)]
     # Final double support as long as the others, so the walk ends standing on both feet.
-    t_end = heel_strike[-1] + t_ds
+    t_end = heel_strike[-1] + t_ds + t_term
     # Footprints as [step, foot, x, y, time_on]; the standing start first, right then left.
     rows: list[list] = [[0, "r", 0.0, -w, t0], [0, "l", 0.0, w, t0]]
     # Step k's foot leaves its current footprint (toe off) one double support after the
@@ -209,7 +228,7 @@ def plan_footsteps(distance_m: float, stature_m: float, speed_m_per_s: float = D
     toe_off: dict[int, float] = {}
     current = {"r": 0, "l": 1}  # row index of the footprint each foot stands on
     for k, (foot, x, t_on) in enumerate(zip(feet, x_steps, heel_strike), start=1):
-        toe_off[current[foot]] = t0 + (k - 1) * T + t_ds
+        toe_off[current[foot]] = t0 + t_init + (k - 1) * T + t_ds
         current[foot] = len(rows)
         rows.append([k, foot, x, y_of[foot], t_on])
     steps = tuple(Footstep(r[0], r[1], float(r[2]), float(r[3]), 0.0, float(r[4]), toe_off.get(i, t_end))

@@ -67,6 +67,8 @@ COM_WEIGHT = 10.0
 #: Acceptance tolerances of a solved frame (m, rad) and the band that counts as active.
 HAND_TOL_M = CLEARANCE_TOL_M = ACTIVE_TOL = 1e-3
 LIMIT_TOL_RAD, LISTING_TOL_RAD, COM_TOL_M = 1e-6, 1e-5, 1e-6
+#: How far (m) the CoM may be from the path it is held on (:meth:`FrameIK.set_com_position`).
+COM_PATH_TOL_M = 1e-4
 PELVIS_TILT_LIMIT_RAD = math.pi / 2
 #: Width (m) of the band above the clearance in which the minimum-distance constraint
 #: smoothly penalizes a pair. 1 cm made SNOPT wander when the thighs reached the box;
@@ -113,6 +115,9 @@ class FrameIK:
         self.bindings.update(add_balance_constraint(prog, self.com[:2], self.corners, task.balance_margin_m))
         self.balance_enforced = True
         self.bindings.update(add_position_bounds(prog, [q[sc.index[n]] for n in PELVIS_TRANSLATION], "pelvis_path"))
+        # Unbounded until a dynamically balanced walk holds the CoM on its planned path.
+        self.bindings.update(add_position_bounds(prog, self.com[:2], "com_path"))
+        self.com_target_xy = None
         # Unbounded until a walk swings a foot (set_feet): the swing foot is held by its ankle.
         ankles = {f"foot_{s}.ankle": f"ankle_{s}" for s in feet_in_contact}
         self.bindings.update(add_point_constraints(prog, q, plant, ctx, ankles))
@@ -156,12 +161,21 @@ class FrameIK:
                            min(float(targets[s]["heel"][2]), float(targets[s]["toe"][2]), SWING_CLEARANCE_M))
 
     def set_pelvis_position(self, p_WPelvis=None) -> None:
-        """Hold the pelvis origin at ``p_WPelvis`` (m, W), or free it (None)."""
+        """Hold the pelvis origin at ``p_WPelvis`` (m, W; NaN leaves a coordinate free), or
+        free it (None)."""
         p = np.full(3, np.nan) if p_WPelvis is None else np.asarray(p_WPelvis, float)
         lo, hi = np.where(np.isnan(p), -np.inf, p), np.where(np.isnan(p), np.inf, p)
         b = self.bindings.get("pelvis_path")
         if b is not None:
             b.evaluator().set_bounds(lo, hi)
+
+    def set_com_position(self, p_xy=None) -> None:
+        """Hold the horizontal CoM of body + load at ``p_xy`` (m, W; within
+        :data:`COM_PATH_TOL_M`, which :meth:`check` measures), or free it (None)."""
+        self.com_target_xy = None if p_xy is None else np.asarray(p_xy, float).reshape(2)
+        lo = np.full(2, -np.inf) if p_xy is None else self.com_target_xy
+        hi = np.full(2, np.inf) if p_xy is None else self.com_target_xy
+        self.bindings["com_path"].evaluator().set_bounds(lo, hi)
 
     def set_support(self, corners, enforce: bool = True, com_target_xy=None) -> None:
         """The support polygon (CCW corners (k, 2), m, W) of the feet in contact: the static
@@ -284,6 +298,9 @@ class FrameIK:
         active += [f"clearance:{p}" for d, p in pairs if d < c + ACTIVE_TOL]
         margin = polygon_margin(self.corners, plant.CalcCenterOfMassPositionInWorld(ctx)) - m
         violated += [("balance", -margin)] if margin < -COM_TOL_M and self.balance_enforced else []
+        if self.com_target_xy is not None:
+            off = float(np.linalg.norm(plant.CalcCenterOfMassPositionInWorld(ctx)[:2] - self.com_target_xy))
+            violated += [("com_path", off)] if off > COM_PATH_TOL_M else []
         active += ["balance"] if margin < ACTIVE_TOL and self.balance_enforced else []
         success = status.success and not violated
         if not status.success and not violated:

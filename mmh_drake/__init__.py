@@ -52,6 +52,8 @@ _EXPORTS = {
     # whole-lift trajectory optimization
     "solve_trajopt": "trajopt.solve", "TrajoptResult": "trajopt.result", "TrajoptSolver": "trajopt.result",
     "trajopt_simulation_result": "trajopt.simulation_result", "TrajoptOptions": "trajopt.problem",
+    "solve_walking_trajopt": "trajopt.walking", "WalkingTrajoptResult": "trajopt.walking",
+    "walking_simulation_result": "trajopt.walking",
     "Method": "tasks.schema", "Technique": "tasks.schema", "STRENGTH_TABLE": "body.strength",
     "StrengthRow": "body.strength", "strength_row": "body.strength",
     # kinetics

@@ -159,22 +159,29 @@ def test_carry_walks_three_metres(carry):
         assert math.dist(heel[:2], (f.x_m, f.y_m)) < SLIDE_TOL_M
 
 
-def test_phases_join_without_jumps(carry):
-    """Lift, walk and set-down join at rest: no joint speed at a junction beyond what the
-    motion has elsewhere, and no frame-to-frame step larger than the largest inside a phase."""
-    t, cols = carry.time_s, unwrap_pelvis_angles(carry.motion.columns)
+def phase_junction_steps(result):
+    """At the two junctions of lift, walk and set-down: (the frame-to-frame steps (2, 29), the
+    largest step per column within the phases (29,), the largest joint speed there, rad/s)."""
+    t, cols = result.time_s, unwrap_pelvis_angles(result.motion.columns)
     dq = np.abs(np.diff(cols, axis=0))
-    phase = carry.walking.plan.phase
+    phase = result.walking.plan.phase
     junction = np.flatnonzero(phase[1:] != phase[:-1])
     assert len(junction) == 2
     inside = np.ones(len(dq), bool)
     inside[junction] = False
-    # A jump would be a step at the junction far beyond any step within the phases.
-    assert np.all(dq[junction] <= dq[inside].max(axis=0) + 1e-9)
     _, v, _ = smooth_derivatives(t, cols)
     joints = slice(0, len(CSV_POSITION_COLUMNS) - 6)
+    return dq[junction], dq[inside].max(axis=0), float(np.abs(v[junction][:, joints]).max())
+
+
+def test_phases_join_without_jumps(carry):
+    """Lift, walk and set-down join at rest: no joint speed at a junction beyond what the
+    motion has elsewhere, and no frame-to-frame step larger than the largest inside a phase."""
+    steps, inside, speed = phase_junction_steps(carry)
+    # A jump would be a step at the junction far beyond any step within the phases.
+    assert np.all(steps <= inside + 1e-9)
     # The phases join at rest: at a junction every joint is slower than 1 rad/s.
-    assert np.abs(v[junction][:, joints]).max() < 1.0
+    assert speed < 1.0
 
 
 def test_carry_kinetics_single_support_and_balance(carry):
@@ -193,7 +200,12 @@ def test_carry_kinetics_single_support_and_balance(carry):
         assert np.all(kin_result.foot_forces_W[side][stance][:, 2] > 0.0)
     weight = (motion.body.subject.body_mass_kg + motion.load_mass_kg) * 9.81
     assert np.abs(kin_result.residual).max() < 1e-6 * weight
-    # Total momentum: sum of foot forces + load force on the hands = M (a_com - g).
+    assert momentum_balance_error(motion, kin_result) < 1e-6 * weight
+
+
+def momentum_balance_error(motion, kin_result) -> float:
+    """The largest |foot forces + load force on the hands - M (a_com - g)| over the frames (N),
+    with a_com from Drake's CoM Jacobian at the kinetics' smoothed state."""
     model = KineticsModel(motion.body)
     plant = model.plant
     ctx = plant.CreateDefaultContext()
@@ -210,7 +222,7 @@ def test_carry_kinetics_single_support_and_balance(carry):
         a_com = J @ vd[k] + plant.CalcBiasCenterOfMassTranslationalAcceleration(ctx, JacobianWrtVariable.kV, W, W)
         F = kin_result.foot_forces_W["r"][k] + kin_result.foot_forces_W["l"][k] + kin_result.hand_force_W[k]
         worst = max(worst, float(np.linalg.norm(F - M * (a_com - g))))
-    assert worst < 1e-6 * weight
+    return worst
 
 
 def test_outputs_footprints_and_gait(carry, tmp_path):
@@ -244,15 +256,6 @@ def test_animation_draws_the_footprints(carry):
                for k, f in enumerate(carry.walking.plan.footsteps.footsteps)) and n >= 8
 
 
-def test_trajopt_refuses_walking_tasks(tmp_path):
-    out = tmp_path / "x"
-    p = subprocess.run([sys.executable, "-m", "mmh_drake.cli.main", "simulate", "step_slow_20lb", "--method",
-                        "trajopt", "--out", str(out)], capture_output=True, text=True)
-    assert p.returncode == 2 and not out.exists()
-    lines = p.stderr.strip().splitlines()
-    assert len(lines) == 1 and "trajopt does not handle step" in lines[0] and "Traceback" not in p.stderr
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize("subject", range(1, 11))
 @pytest.mark.parametrize("task", WALKING_TASKS)
@@ -260,7 +263,7 @@ def test_all_subjects_walk(task, subject):
     check_walk(simulate_task(load_task(task, subject)))
 
 
-def _standing_points(g):
+def standing_points(g):
     """The standing sole points and ankles of a geometry's feet, from its dimensions alone."""
     out = {}
     for side, sign in (("r", -1.0), ("l", 1.0)):
@@ -278,7 +281,7 @@ def test_pelvis_path_of_a_long_walk():
     single support, lowest in double support, rising and falling 2-6 cm per step."""
     g = body_geometry(load_task("default").subject)
     plan = plan_footsteps(6.0, 1.75, 1.3, 0.0, half_step_width_m=g.hip_half_width_m)
-    walk = plan_walk(plan, _standing_points(g), g.p_WPelvis_standing, thigh_m=g.segments["thigh"].length_m,
+    walk = plan_walk(plan, standing_points(g), g.p_WPelvis_standing, thigh_m=g.segments["thigh"].length_m,
                      shank_m=g.segments["shank"].length_m, hip_half_width_m=g.hip_half_width_m)
     hs = plan.heel_strike_times_s
     t = np.linspace(hs[1], hs[4], 600)  # three steady steps, away from the start and the end

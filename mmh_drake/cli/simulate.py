@@ -24,6 +24,7 @@ from ..tasks.loader import load_task
 from ..tasks.schema import Method
 from ..trajopt.problem import TrajoptOptions
 from ..trajopt.solve import simulation_result, solve_trajopt
+from ..trajopt.walking import solve_walking_trajopt, walking_simulation_result
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -44,7 +45,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    "instead of stopping at the first")
     p.add_argument("--method", choices=[m.value for m in Method],
                    help="frame-ik: the original's per-frame IK along a planned box path; trajopt: the whole lift as "
-                   "one optimal control problem (symmetric lifts so far) (default: the task's [solver] method)")
+                   "one optimal control problem; a step or carry as a lift, a dynamically balanced walk and a set-down "
+                   "(default: the task's [solver] method)")
     p.add_argument("--knots", type=int, default=None,
                    help=f"with --method trajopt: knots of the dynamics and constraints (default "
                    f"{TrajoptOptions().knots} for a symmetric lift, {TrajoptOptions().whole_body_knots} for the "
@@ -69,9 +71,9 @@ def run(args) -> int:
     if args.initial_posture is not None:
         posture = read_posture(args.initial_posture, partial=args.partial_posture)
     method = Method(args.method) if args.method is not None else task.solver.method
-    if method is Method.TRAJOPT and task.walks:
-        raise InputError("--method", f"trajopt does not handle {task.kind} tasks yet ({task.name})",
-                         "frame-ik for step and carry tasks")
+    if method is Method.TRAJOPT and task.walks and args.free_stance:
+        raise InputError("--free-stance", f"given for {task.name}, a {task.kind} task",
+                         "lifts and twists only: a walk starts with the heels at the origin")
     if method is Method.TRAJOPT:
         result = _trajopt(task, args, posture)
     else:
@@ -98,12 +100,16 @@ def _trajopt(task, args, posture):
         if not 4 <= args.knots <= 200:
             raise InputError("--knots", f"{args.knots} is out of range", "4 to 200")
         knots = {"knots": args.knots, "whole_body_knots": args.knots}
-    trajopt = solve_trajopt(task, TrajoptOptions(technique=task.solver.technique, free_stance=args.free_stance,
-                                                  **knots),
-                            frames=args.frames, initial_posture=posture)
-    if not trajopt.success and not (args.keep_going or task.solver.keep_going):
-        raise SolverError(trajopt.describe_failure())
-    result = simulation_result(trajopt)
+    options = TrajoptOptions(technique=task.solver.technique, free_stance=args.free_stance, **knots)
+    if task.walks:
+        # Lift, walk, set-down: a failed phase leaves no motion to keep, so it always stops the run.
+        trajopt = solve_walking_trajopt(task, options, frames=args.frames, initial_posture=posture)
+        result = walking_simulation_result(trajopt)
+    else:
+        trajopt = solve_trajopt(task, options, frames=args.frames, initial_posture=posture)
+        if not trajopt.success and not (args.keep_going or task.solver.keep_going):
+            raise SolverError(trajopt.describe_failure())
+        result = simulation_result(trajopt)
     print(trajopt.describe())
     # The program bounds torques at its points only; the kinetics see every frame. 1.005: a
     # split kept within strength by its QP may end a hair above 1.00, which is not "above".

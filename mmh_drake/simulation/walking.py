@@ -97,7 +97,9 @@ def standing_foot_points(scene) -> dict[str, dict[str, np.ndarray]]:
                 for n in SOLE_POINTS + ("ankle",)} for s in FEET}
 
 
-def _polygon(points_by_side) -> np.ndarray:
+def walk_support_polygon(points_by_side) -> np.ndarray:
+    """CCW corners (k, 2) of the hull of the sole rectangles of feet given by their sole points
+    ({point: p_W}, m), one mapping per foot."""
     return convex_polygon(np.vstack([sole_corners(*(p[n] for n in SOLE_POINTS)) for p in points_by_side]))
 
 
@@ -149,7 +151,7 @@ def solve_walking_task(task, ik: FrameIK, frames: int | None = None, keep_going:
             ik.set_feet({s: {p: feet[s][p] for p, _ in FOOT_POINT_MASKS} for s in FEET},
                         swing={s: feet[s]["ankle"] for s, c in zip(FEET, on) if not c})
             ik.set_pelvis_position(p_pelvis)
-            ik.set_support(_polygon([feet[s] for s, c in zip(FEET, on) if c]), enforce=False,
+            ik.set_support(walk_support_polygon([feet[s] for s, c in zip(FEET, on) if c]), enforce=False,
                            com_target_xy=p_pelvis[:2] + com_offset)
             contact[k], enforced[k] = on, False
             solve(k, plan.hold_m + p_pelvis - p_pelvis0, 0.0, 1.0)
@@ -158,7 +160,7 @@ def solve_walking_task(task, ik: FrameIK, frames: int | None = None, keep_going:
             feet = {s: walk.foot_points(s, plan.t_walk_end_s) for s in FEET}
             ik.set_feet({s: {p: feet[s][p] for p, _ in FOOT_POINT_MASKS} for s in FEET})
             ik.set_pelvis_position(None)
-            ik.set_support(_polygon(feet.values()), enforce=True)
+            ik.set_support(walk_support_polygon(feet.values()), enforce=True)
         box, box_yaw = plan.handling_box(t[k])
         solve(k, box, box_yaw, 1.0)
     bar.close()

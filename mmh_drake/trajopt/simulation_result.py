@@ -7,6 +7,7 @@ per-frame IK, and every tool downstream works unchanged.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -20,6 +21,9 @@ from ..scene.support import polygon_margin, support_polygon
 from ..simulation.simulate import SimulationResult
 from .result import TrajoptResult
 
+if TYPE_CHECKING:  # for the annotation only: walking.py imports this module
+    from .walking import WalkingTrajoptResult
+
 
 @dataclass(frozen=True, eq=False)
 class TrajoptSimulationResult(SimulationResult):
@@ -29,7 +33,9 @@ class TrajoptSimulationResult(SimulationResult):
     ``path`` is the original's planned box path (the initial guess's), not the box path of
     the motion (that is ``motion.load``); ``ik_ms`` spreads the solve time over the frames."""
 
-    trajopt: TrajoptResult | None = None
+    #: A lift's or twist's :class:`TrajoptResult`, or a step's or carry's
+    #: :class:`~mmh_drake.trajopt.walking.WalkingTrajoptResult`.
+    trajopt: TrajoptResult | WalkingTrajoptResult | None = None
 
     def summary(self) -> dict:
         out = super().summary()
@@ -98,3 +104,4 @@ def simulation_result(result: TrajoptResult) -> TrajoptSimulationResult:
                                    np.array([r.solve_ms for r in reports]), result.build_s,
                                    result.warm_start_s + result.build_s + result.solve_s, result.solver.value,
                                    trajopt=result)
+

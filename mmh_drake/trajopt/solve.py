@@ -56,7 +56,7 @@ def solve_trajopt(task: Task, options: TrajoptOptions = TrajoptOptions(), solver
     (:func:`mmh_drake.trajopt.whole_body_solve.solve_whole_body`)."""
     if task.walks:
         raise InputError("task", f"{task.name} is a {task.kind} task (it walks)",
-                         "trajopt takes lifts and twists so far; frame-ik for step and carry tasks")
+                         "a lift or twist; mmh_drake.trajopt.walking.solve_walking_trajopt for step and carry tasks")
     if not is_symmetric_lift(task):
         return solve_whole_body(task, options, frames=frames, restarts=restarts, body=body,
                                 initial_posture=initial_posture)

@@ -1,0 +1,163 @@
+"""Step and carry tasks with ``--method trajopt`` (issue 12): the handling phases optimized,
+the walk dynamically balanced by its CoM program, checked on the solved motion by the
+project's whole-body inverse dynamics and by forward kinematics on the kinetics model's plant
+(not by the program's own rows)."""
+
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from mmh_drake.body.geometry import body_geometry
+from mmh_drake.dynamics.analyze import analyze_motion
+from mmh_drake.errors import InputError
+from mmh_drake.planning.gait import plan_footsteps
+from mmh_drake.planning.walk_path import SOLE_POINTS, plan_walk
+from mmh_drake.tasks.loader import load_task
+from mmh_drake.trajopt.walk_com import GRAVITY_MPS2, foot_support, plan_com_path, support_region
+from mmh_drake.trajopt.walking import WALK_COP_MARGIN_M, solve_walking_trajopt, walking_simulation_result
+from mmh_drake.trajopt.problem import TrajoptOptions
+from test_carry import check_walk, momentum_balance_error, phase_junction_steps, standing_points
+
+#: The issue's acceptance: the needed centre of pressure at least this far inside the feet (m).
+COP_MARGIN_M = 0.01
+
+
+@pytest.fixture(scope="module")
+def step():
+    result = solve_walking_trajopt(load_task("step_slow_20lb"))
+    assert result.success, result.describe_failure()
+    return result
+
+
+def _walk(distance_m=1.5):
+    g = body_geometry(load_task("default").subject)
+    plan = plan_footsteps(distance_m, 1.75, 1.3, 0.0, half_step_width_m=g.hip_half_width_m, initiation_s=0.5,
+                          termination_s=0.5)
+    return plan_walk(plan, standing_points(g), g.p_WPelvis_standing, thigh_m=g.segments["thigh"].length_m,
+                     shank_m=g.segments["shank"].length_m, hip_half_width_m=g.hip_half_width_m)
+
+
+def test_com_program_matches_the_point_mass_it_models():
+    """The program's CoM path, simulated forward as a point mass at its height over the CoP it
+    says it needs (scipy's ODE solver, not the program's differences), reproduces itself; and
+    that CoP stays the margin inside the feet in contact."""
+    walk = _walk()
+    z = 0.95
+    c0 = np.array([0.1, 0.0])
+    path = plan_com_path(walk, lambda t: z, c0, c0 + [walk.plan.distance_m, 0.0],
+                         lambda t: walk.pelvis_position(t)[0, :2] + [0.02, 0.0], margin_m=0.02)
+    assert path.shortfall_m < 1e-6
+    assert path.support_margin_m[1:-1].min() > 0.02 - 1e-6
+    w2 = GRAVITY_MPS2 / z
+    t = path.time_s
+
+    def rhs(tk, x):
+        p = np.array([np.interp(tk, t, path.zmp_xy[:, i]) for i in range(2)])
+        return np.concatenate([x[2:], w2 * (x[:2] - p)])
+
+    # Unstable dynamics: integrate each 0.3 s window from the program's state at its start.
+    worst = 0.0
+    for a in range(1, len(t) - 31, 30):
+        v0 = (path.p_WCom_xy[a + 1] - path.p_WCom_xy[a - 1]) / (t[a + 1] - t[a - 1])
+        sol = solve_ivp(rhs, (t[a], t[a + 30]), np.concatenate([path.p_WCom_xy[a], v0]), max_step=1e-3,
+                        rtol=1e-9, atol=1e-12)
+        worst = max(worst, float(np.linalg.norm(sol.y[:2, -1] - path.p_WCom_xy[a + 30])))
+    # The program's second differences on its 10 ms grid against the ODE: well under 1 mm in 0.3 s.
+    assert worst < 1e-3, worst
+
+
+def test_a_rolling_foot_stands_on_the_strip_at_its_pivot():
+    walk = _walk()
+    t = np.linspace(walk.plan.start_time_s, walk.plan.end_time_s, 400)
+    seen = set()
+    for tk in t:
+        for i, s in enumerate("rl"):
+            if not walk.in_contact(tk)[0, i]:
+                continue
+            pose = walk.foot_pose(s, tk)
+            pts = walk.foot_points(s, tk, SOLE_POINTS)
+            patch = foot_support(pts, pose.pitch_rad)
+            if abs(pose.pitch_rad) < 1e-3:
+                continue
+            pivot = "toe" if pose.pitch_rad > 0 else "heel"
+            seen.add(pivot)
+            # The pivot is on the floor, and the whole strip lies within 6 cm of it along the foot.
+            assert abs(pts[pivot][2]) < 1e-6
+            along = (pts["toe"][:2] - pts["heel"][:2]) / np.linalg.norm(pts["toe"][:2] - pts["heel"][:2])
+            d = (patch - pts[pivot][:2]) @ along
+            assert np.all(np.abs(d) <= 0.05 + 1e-9)
+    assert seen == {"toe", "heel"}
+    # In single support the region is one foot's; in double support it spans both.
+    widths = [np.ptp(support_region(walk, tk)[:, 1]) for tk in t]
+    assert min(widths) < 0.1 < max(widths)
+
+
+def test_step_walks_with_dynamic_balance(step):
+    """Every frame solved, the feet fixed while in contact, and the centre of pressure the
+    motion needs, by the inverse dynamics of the whole body, inside the feet in contact at
+    every frame -- where the per-frame IK's walk needs it up to 0.8 m outside."""
+    sim = walking_simulation_result(step)
+    check_walk(sim)
+    kin = analyze_motion(sim.motion)
+    margin = kin.table["cop_support_margin_m"].to_numpy()
+    assert np.nanmin(margin) >= COP_MARGIN_M, np.nanmin(margin)
+    assert step.min_cop_support_margin_m == pytest.approx(np.nanmin(margin), abs=1e-9)
+    assert max(step.peak_torque_ratio.values()) <= 1.005
+    assert step.walk_cop_margins_m[-1] >= WALK_COP_MARGIN_M
+
+
+def test_step_kinetics_single_support_and_momentum(step):
+    """Single support: the whole ground reaction on the stance foot; residual zero; ground and
+    load forces balance the rate of change of momentum from Drake's CoM Jacobian."""
+    motion = step.motion
+    kin = analyze_motion(motion)
+    contact = motion.foot_contact
+    single = contact.sum(axis=1) == 1
+    assert single.sum() >= 5
+    for i, side in enumerate("rl"):
+        assert np.all(kin.foot_forces_W[side][single & ~contact[:, i]] == 0.0)
+    weight = (motion.body.subject.body_mass_kg + motion.load_mass_kg) * 9.81
+    assert np.abs(kin.residual).max() < 1e-6 * weight
+    assert momentum_balance_error(motion, kin) < 1e-6 * weight
+
+
+def test_step_phases_join_without_jumps(step):
+    """Lift, walk and set-down join at rest. The set-down starts from the sagittal part of
+    the posture the walk ends with (both sides alike), so the join may step by the walk's
+    small asymmetry: within 1 deg."""
+    sim = walking_simulation_result(step)
+    steps, inside, speed = phase_junction_steps(sim)
+    assert np.all(steps <= inside + math.radians(1.0))
+    assert speed < 1.0
+    assert step.phase_join_jump_rad < math.radians(1.0)
+
+
+def test_cli_step_trajopt_writes_the_walk(tmp_path):
+    out = tmp_path / "step"
+    p = subprocess.run([sys.executable, "-m", "mmh_drake.cli.main", "simulate", "step_slow_20lb", "--method",
+                        "trajopt", "--out", str(out), "--no-html"], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["method"] == "trajopt" and summary["trajopt_formulation"] == "lift, walk, set-down"
+    assert summary["succeeded_frames"] == summary["frames"] == 100
+    assert summary["min_cop_support_margin_m"] >= COP_MARGIN_M
+    assert {"lift", "set_down"} <= set(summary["phases"]) and summary["gait"]["steps"] == 2
+    assert (out / "footprints.csv").exists() and (out / "stance_moments.csv").exists()
+
+
+def test_walking_trajopt_refuses_a_free_stance_and_a_lift(tmp_path):
+    out = tmp_path / "x"
+    p = subprocess.run([sys.executable, "-m", "mmh_drake.cli.main", "simulate", "step_slow_20lb", "--method",
+                        "trajopt", "--free-stance", "--out", str(out)], capture_output=True, text=True)
+    assert p.returncode == 2 and not out.exists()
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and "--free-stance" in lines[0] and "Traceback" not in p.stderr
+    with pytest.raises(InputError, match="free_stance"):
+        solve_walking_trajopt(load_task("step_slow_20lb"), TrajoptOptions(free_stance=True))
+    with pytest.raises(InputError, match="does not walk"):
+        solve_walking_trajopt(load_task("lift_slow_20lb"))

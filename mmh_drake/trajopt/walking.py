@@ -239,22 +239,24 @@ def solve_walking_trajopt(task: Task, options: TrajoptOptions = TrajoptOptions()
                            margins=tuple(margins))
         cop, cop_margin = _walk_cop(description.body, task, t[plan.phase == "lift"], lift_cols, t_walk, q_walk,
                                     scene, lift, plan, p_box, contact)
-        margins.append(float(np.nanmin(cop_margin)))
+        margins.append(float(np.min(cop_margin)))
         if best is None or margins[-1] > best[0]:
             best = (margins[-1], it, com_path, q_walk, reports, p_box, contact)
         if margins[-1] >= WALK_COP_MARGIN_M:
             break
-        error = cop - com_path.point_mass_cop_at(t_walk)
+        # Where the floor would have to pull (no upward force), no CoP: no correction there.
+        error = np.nan_to_num(cop - com_path.point_mass_cop_at(t_walk))
         correction = _interpolator(t_walk, error)
         # Where the whole body's CoP still came too close to the edge, keep the model's further in.
-        short = np.maximum(WALK_COP_MARGIN_M + MARGIN_STEP_M - np.nan_to_num(cop_margin, nan=1.0), 0.0)
+        short = np.clip(WALK_COP_MARGIN_M + MARGIN_STEP_M - cop_margin, 0.0, 5.0 * MARGIN_STEP_M)
         extra = short if extra is None else extra + short
     walk_s = time.perf_counter() - t0
     margin, used, com_path, q_walk, reports, p_box, contact = best  # the corrections need not improve every time
     if margin < 0.0:
-        return _failed(task, options, solver, lift, f"walk: the needed centre of pressure is {-margin:.3f} m "
-                       f"outside the feet at best, after {len(margins) - 1} correction(s) of the CoM path", t_start,
-                       walk_s=walk_s, margins=tuple(margins), com_path=com_path)
+        how = f"is {-margin:.3f} m outside the feet" if np.isfinite(margin) else "is nowhere: the floor would have to pull"
+        return _failed(task, options, solver, lift, f"walk: the needed centre of pressure {how} at best, after "
+                       f"{len(margins) - 1} correction(s) of the CoM path", t_start, walk_s=walk_s,
+                       margins=tuple(margins), com_path=com_path)
 
     # The set-down, from the posture the walk ends with (in the final stance's frame).
     q_end = q_walk[-1]
@@ -367,8 +369,11 @@ def _walk_cop(body, task, t_lift, lift_cols, t_walk, q_walk, scene, lift, plan, 
     kin = analyze_columns(body, t, cols, task.load.mass_kg, p_load, foot_contact=fc)
     w = slice(len(t_lift), len(t_lift) + len(t_walk))
     F = {s: kin.foot_forces_W[s][w, 2] for s in ("r", "l")}
-    cop = sum(F[s][:, None] * kin.foot_cop_W[s][w, :2] for s in F) / (F["r"] + F["l"])[:, None]
-    return cop, kin.table["cop_support_margin_m"].to_numpy()[w]
+    Fz = F["r"] + F["l"]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        cop = np.where(Fz[:, None] > 0, sum(F[s][:, None] * kin.foot_cop_W[s][w, :2] for s in F) / Fz[:, None], np.nan)
+    # The margin is NaN where the floor would have to pull: that is as far outside as can be.
+    return cop, np.nan_to_num(kin.table["cop_support_margin_m"].to_numpy()[w], nan=-np.inf)
 
 
 def _reports(ik: FrameIK, plan: WalkingTaskPlan, walk: WalkPath, motion: Motion, walk_reports, walk_frames,

@@ -348,6 +348,11 @@ def _follow(ik: FrameIK, walk: WalkPath, com_path: ComPath, t_walk, q_hold, hold
         # toward the posture the lift ends with (so the walk does not drift from it).
         ik.use_pickup_posture((1.0 - HOLD_PULL) * guess + HOLD_PULL * q_hold)
         q, report = ik.solve(k, p_box[k], 0.0, guess, blend=0.0)
+        if report.only_solver_failed:
+            # Every constraint holds by the independent check; SNOPT only stopped (an iteration
+            # limit) before certifying optimality: kept, and said so, like its INFO 41.
+            report = replace(report, success=True, violated=(), outcome=FrameOutcome.FEASIBLE_UNCERTIFIED,
+                             guess=f"{report.guess}; {FrameOutcome.FEASIBLE_UNCERTIFIED.value}")
         qs.append(q)
         reports.append(report)
         contact[k] = on

@@ -18,7 +18,8 @@ from mmh_drake.errors import InputError
 from mmh_drake.planning.gait import plan_footsteps
 from mmh_drake.planning.walk_path import SOLE_POINTS, plan_walk
 from mmh_drake.tasks.loader import load_task
-from mmh_drake.trajopt.walk_com import GRAVITY_MPS2, foot_support, plan_com_path, support_region
+from mmh_drake.trajopt.walk_com import (GRAVITY_MPS2, ROLLING_PATCH_FRACTION, foot_support, plan_com_path,
+                                        support_region)
 from mmh_drake.trajopt.walking import WALK_COP_MARGIN_M, solve_walking_trajopt, walking_simulation_result
 from mmh_drake.trajopt.problem import TrajoptOptions
 from test_carry import check_walk, momentum_balance_error, phase_junction_steps, standing_points
@@ -86,11 +87,12 @@ def test_a_rolling_foot_stands_on_the_strip_at_its_pivot():
                 continue
             pivot = "toe" if pose.pitch_rad > 0 else "heel"
             seen.add(pivot)
-            # The pivot is on the floor, and the whole strip lies within 6 cm of it along the foot.
+            # The pivot is on the floor, and the strip spans the share of the sole's length from it.
             assert abs(pts[pivot][2]) < 1e-6
             along = (pts["toe"][:2] - pts["heel"][:2]) / np.linalg.norm(pts["toe"][:2] - pts["heel"][:2])
             d = (patch - pts[pivot][:2]) @ along
-            assert np.all(np.abs(d) <= 0.05 + 1e-9)
+            length = np.linalg.norm(pts["toe"] - pts["heel"])
+            assert np.max(np.abs(d)) == pytest.approx(ROLLING_PATCH_FRACTION * length, abs=1e-9)
     assert seen == {"toe", "heel"}
     # In single support the region is one foot's; in double support it spans both.
     widths = [np.ptp(support_region(walk, tk)[:, 1]) for tk in t]

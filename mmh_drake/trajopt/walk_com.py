@@ -34,7 +34,7 @@ The support region of a foot in contact (model choice, stricter than the sole's 
 the kinetics check, :attr:`~mmh_drake.dynamics.inverse_dynamics.FrameDynamics.cop_support_margin_m`):
 a flat foot's whole sole rectangle; a foot rolling about its heel (toes up after heel strike)
 or about its toe (heel up before toe off) only the strip of the sole
-``ROLLING_PATCH_M`` long at that edge, since only that part touches the floor.
+``ROLLING_PATCH_FRACTION`` of its length at that edge, since only that part touches the floor.
 """
 
 from __future__ import annotations
@@ -52,9 +52,10 @@ from ..scene.support import convex_polygon, polygon_halfplanes, polygon_margin, 
 GRAVITY_MPS2 = 9.81
 #: Sample interval (s) of the CoM program.
 COM_GRID_S = 0.01
-#: Length (m) of the strip at the heel or the toe edge that carries a rolling foot (model
-#: choice: about the heel pad, or the forefoot from the metatarsal heads to the toe tips).
-ROLLING_PATCH_M = 0.05
+#: Length of the strip at the heel or the toe edge that carries a rolling foot, as a fraction of
+#: the sole's heel-to-toe length (model choice: about the forefoot from the metatarsal heads to
+#: the toe tips, some 30 % of foot length, and a heel pad of the same length).
+ROLLING_PATCH_FRACTION = 0.3
 #: Weights of the CoM program, against ``mean |c - r|^2`` (m^2) with weight 1. Chosen by
 #: order of magnitude, not fitted to any measured walk: ``W_ACCELERATION`` (s^4) makes 1 m/s^2
 #: of CoM acceleration cost as much as 3 cm off the planned path; ``W_JERK`` (s^6) the same for
@@ -106,9 +107,9 @@ def foot_support(points: dict[str, np.ndarray], pitch_rad: float) -> np.ndarray:
     pose, ``pitch_rad`` the pose's pitch (positive: heel up, rolling about the toe)."""
     heel, toe, lat, med = (np.asarray(points[n], float) for n in SOLE_POINTS)
     corners = sole_corners(heel, toe, lat, med)  # heel+, heel-, toe-, toe+
-    along = toe[:2] - heel[:2]
-    along /= np.linalg.norm(along)
-    strip = ROLLING_PATCH_M * along
+    along = (toe[:2] - heel[:2]) / np.linalg.norm(toe[:2] - heel[:2])
+    # A share of the sole's own length (its projection shortens as the foot rolls).
+    strip = ROLLING_PATCH_FRACTION * np.linalg.norm(toe - heel) * along
     if pitch_rad > ROLLING_PITCH_RAD:  # heel up: the toe strip
         return np.array([corners[3] - strip, corners[2] - strip, corners[2], corners[3]])
     if pitch_rad < -ROLLING_PITCH_RAD:  # toes up: the heel strip

@@ -160,11 +160,12 @@ class FrameIK:
                            self.task.workstation.floor_height_m,
                            min(float(targets[s]["heel"][2]), float(targets[s]["toe"][2]), SWING_CLEARANCE_M))
 
-    def set_pelvis_position(self, p_WPelvis=None) -> None:
+    def set_pelvis_position(self, p_WPelvis=None, lower_by_m: float = 0.0) -> None:
         """Hold the pelvis origin at ``p_WPelvis`` (m, W; NaN leaves a coordinate free), or
-        free it (None)."""
+        free it (None); ``lower_by_m`` lets its height go that much (m) below the given one."""
         p = np.full(3, np.nan) if p_WPelvis is None else np.asarray(p_WPelvis, float)
         lo, hi = np.where(np.isnan(p), -np.inf, p), np.where(np.isnan(p), np.inf, p)
+        lo[2] -= lower_by_m
         b = self.bindings.get("pelvis_path")
         if b is not None:
             b.evaluator().set_bounds(lo, hi)

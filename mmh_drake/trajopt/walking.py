@@ -87,6 +87,11 @@ MIN_FRAME_RATE_HZ = 15.0
 #: Share of the hold posture in the walk frames' nominal posture (the rest: the posture predicted
 #: at constant joint rates from the two frames before). Model choice.
 HOLD_PULL = 0.3
+#: How far (m) the pelvis may go below the gait plan's height while walking. The plan's heights
+#: let the legs reach the feet from the planned pelvis path; the balanced CoM path moves the
+#: pelvis off that path by a few cm (subject 1, 1.62 m, could not reach its feet at the fifth
+#: walk frame of step_slow_20lb with the height held). It may not go higher than the plan.
+PELVIS_DROP_M = 0.02
 #: Samples (per second) at which each handling phase's spline is resampled before it is
 #: interpolated at the task's frames.
 PHASE_SAMPLES_PER_S = 100
@@ -336,7 +341,7 @@ def _follow(ik: FrameIK, walk: WalkPath, com_path: ComPath, t_walk, q_hold, hold
         c = com_path.position_at(tk)[0]
         ik.set_feet({s: {p: feet[s][p] for p, _ in FOOT_POINT_MASKS} for s in FEET},
                     swing={s: feet[s]["ankle"] for s, o in zip(FEET, on) if not o})
-        ik.set_pelvis_position([np.nan, np.nan, z_pelvis])
+        ik.set_pelvis_position([np.nan, np.nan, z_pelvis], lower_by_m=PELVIS_DROP_M)
         ik.set_com_position(c)
         ik.set_support(walk_support_polygon([feet[s] for s, o in zip(FEET, on) if o]), enforce=False,
                        com_target_xy=c)

@@ -188,11 +188,16 @@ def test_carry_kinetics_single_support_and_balance(carry):
     """Single support: the whole ground reaction on the stance foot. Residual zero, and the
     ground plus load forces balance the rate of change of the total momentum computed from
     the centre-of-mass acceleration (Drake's CoM Jacobian, not the inverse dynamics)."""
-    motion = carry.motion
+    check_contact_schedule_kinetics(carry.motion, min_single_support_frames=10)
+
+
+def check_contact_schedule_kinetics(motion, min_single_support_frames: int) -> None:
+    """The kinetics of a walking motion follow its contact schedule: no force on a swinging
+    foot, an upward one on the stance foot, zero residual, and the momentum balance."""
     kin_result = analyze_motion(motion)
     contact = motion.foot_contact
     single = contact.sum(axis=1) == 1
-    assert single.sum() >= 10
+    assert single.sum() >= min_single_support_frames
     for i, side in enumerate("rl"):
         swing = single & ~contact[:, i]
         stance = single & contact[:, i]

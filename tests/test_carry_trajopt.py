@@ -22,7 +22,7 @@ from mmh_drake.trajopt.walk_com import (GRAVITY_MPS2, ROLLING_PATCH_FRACTION, fo
                                         support_region)
 from mmh_drake.trajopt.walking import WALK_COP_MARGIN_M, solve_walking_trajopt, walking_simulation_result
 from mmh_drake.trajopt.problem import TrajoptOptions
-from test_carry import check_walk, momentum_balance_error, phase_junction_steps, standing_points
+from test_carry import check_contact_schedule_kinetics, check_walk, phase_junction_steps, standing_points
 
 #: The issue's acceptance: the needed centre of pressure at least this far inside the feet (m).
 COP_MARGIN_M = 0.01
@@ -116,16 +116,7 @@ def test_step_walks_with_dynamic_balance(step):
 def test_step_kinetics_single_support_and_momentum(step):
     """Single support: the whole ground reaction on the stance foot; residual zero; ground and
     load forces balance the rate of change of momentum from Drake's CoM Jacobian."""
-    motion = step.motion
-    kin = analyze_motion(motion)
-    contact = motion.foot_contact
-    single = contact.sum(axis=1) == 1
-    assert single.sum() >= 5
-    for i, side in enumerate("rl"):
-        assert np.all(kin.foot_forces_W[side][single & ~contact[:, i]] == 0.0)
-    weight = (motion.body.subject.body_mass_kg + motion.load_mass_kg) * 9.81
-    assert np.abs(kin.residual).max() < 1e-6 * weight
-    assert momentum_balance_error(motion, kin) < 1e-6 * weight
+    check_contact_schedule_kinetics(step.motion, min_single_support_frames=5)
 
 
 def test_step_phases_join_without_jumps(step):

@@ -387,7 +387,7 @@ def _walk_cop(body, task, t_lift, lift_cols, t_walk, q_walk, scene, lift, plan, 
 
 
 def _reports(ik: FrameIK, plan: WalkingTaskPlan, walk: WalkPath, motion: Motion, walk_reports, walk_frames,
-             cop_margin, lift: TrajoptResult, set_down: TrajoptResult) -> list[FrameReport]:
+             cop_margin, lift: TrajoptResult, set_down: TrajoptResult) -> tuple[list[FrameReport], float]:
     """One report per frame: the walk frames' IK reports, and for the handling frames the
     independent check of the posture (:meth:`FrameIK.check` with the feet where they stand,
     static balance not applied); every frame fails where the needed CoP is outside the feet."""

@@ -7,7 +7,7 @@ per-frame IK, and every tool downstream works unchanged.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 
@@ -21,8 +21,15 @@ from ..scene.support import polygon_margin, support_polygon
 from ..simulation.simulate import SimulationResult
 from .result import TrajoptResult
 
-if TYPE_CHECKING:  # for the annotation only: walking.py imports this module
-    from .walking import WalkingTrajoptResult
+
+class TrajoptOutcome(Protocol):
+    """What a :class:`TrajoptSimulationResult` needs of the solve it wraps: a lift's or twist's
+    :class:`TrajoptResult`, or a step's or carry's
+    :class:`~mmh_drake.trajopt.walking.WalkingTrajoptResult`."""
+
+    kinetics: object
+
+    def summary(self) -> dict: ...
 
 
 @dataclass(frozen=True, eq=False)
@@ -33,9 +40,7 @@ class TrajoptSimulationResult(SimulationResult):
     ``path`` is the original's planned box path (the initial guess's), not the box path of
     the motion (that is ``motion.load``); ``ik_ms`` spreads the solve time over the frames."""
 
-    #: A lift's or twist's :class:`TrajoptResult`, or a step's or carry's
-    #: :class:`~mmh_drake.trajopt.walking.WalkingTrajoptResult`.
-    trajopt: TrajoptResult | WalkingTrajoptResult | None = None
+    trajopt: TrajoptOutcome | None = None
 
     def summary(self) -> dict:
         out = super().summary()

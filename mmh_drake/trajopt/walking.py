@@ -179,9 +179,9 @@ def solve_walking_trajopt(task: Task, options: TrajoptOptions = TrajoptOptions()
                           solver: TrajoptSolver = TrajoptSolver.SNOPT, frames: int | None = None, body=None,
                           initial_posture: dict | None = None) -> WalkingTrajoptResult:
     """Solve step or carry ``task`` by the three phases of the module doc at ``frames``
-    frames (default the task's, or more for at least :data:`MIN_FRAME_RATE_HZ`). ``options`` apply to both handling phases; ``initial_posture``
-    ({CSV column: value}) fixes the lift's first knot. Never raises on a failed solve: the
-    result says what failed."""
+    frames (default the task's, or more for at least :data:`MIN_FRAME_RATE_HZ`). ``options``
+    apply to both handling phases; ``initial_posture`` ({CSV column: value}) fixes the lift's
+    first knot. Never raises on a failed solve: the result says what failed."""
     if not task.walks:
         raise InputError("task", f"{task.name} is a {task.kind} task (it does not walk)",
                          "a step or carry task; solve_trajopt for lifts and twists")

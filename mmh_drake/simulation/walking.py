@@ -103,6 +103,22 @@ def walk_support_polygon(points_by_side) -> np.ndarray:
     return convex_polygon(np.vstack([sole_corners(*(p[n] for n in SOLE_POINTS)) for p in points_by_side]))
 
 
+def hold_feet_on_walk(ik: FrameIK, walk: WalkPath, t_s: float, enforce: bool = False,
+                      com_target_xy=None) -> np.ndarray:
+    """Put ``ik``'s feet where ``walk`` has them at ``t_s`` (s): the feet in contact held at
+    their sole points, a swinging foot by its ankle; the support polygon of the feet in contact,
+    with the static balance constraint applied if ``enforce`` (else only measured) and the soft
+    CoM preference at ``com_target_xy`` (m, W; default the polygon's centre). Returns the
+    contact (right, left)."""
+    feet = {s: walk.foot_points(s, t_s) for s in FEET}
+    on = walk.in_contact(t_s)[0]
+    ik.set_feet({s: {p: feet[s][p] for p, _ in FOOT_POINT_MASKS} for s in FEET},
+                swing={s: feet[s]["ankle"] for s, c in zip(FEET, on) if not c})
+    ik.set_support(walk_support_polygon([feet[s] for s, c in zip(FEET, on) if c]), enforce=enforce,
+                   com_target_xy=com_target_xy)
+    return on
+
+
 def solve_walking_task(task, ik: FrameIK, frames: int | None = None, keep_going: bool = False,
                        progress: bool = False) -> WalkingSolution:
     """Solve every frame of the step or carry ``task`` with ``ik`` (see the module doc). A
@@ -145,22 +161,15 @@ def solve_walking_task(task, ik: FrameIK, frames: int | None = None, keep_going:
             walk = plan_walk(plan.footsteps, standing, p_pelvis0, thigh_m=g.segments["thigh"].length_m,
                              shank_m=g.segments["shank"].length_m, hip_half_width_m=g.hip_half_width_m)
         if plan.phase[k] == "walk":
-            feet = {s: walk.foot_points(s, t[k]) for s in FEET}
-            on = walk.in_contact(t[k])[0]
             p_pelvis = walk.pelvis_position(t[k])[0]
-            ik.set_feet({s: {p: feet[s][p] for p, _ in FOOT_POINT_MASKS} for s in FEET},
-                        swing={s: feet[s]["ankle"] for s, c in zip(FEET, on) if not c})
+            on = hold_feet_on_walk(ik, walk, t[k], com_target_xy=p_pelvis[:2] + com_offset)
             ik.set_pelvis_position(p_pelvis)
-            ik.set_support(walk_support_polygon([feet[s] for s, c in zip(FEET, on) if c]), enforce=False,
-                           com_target_xy=p_pelvis[:2] + com_offset)
             contact[k], enforced[k] = on, False
             solve(k, plan.hold_m + p_pelvis - p_pelvis0, 0.0, 1.0)
             continue
         if not enforced[k - 1]:  # first set-down frame: stand still again
-            feet = {s: walk.foot_points(s, plan.t_walk_end_s) for s in FEET}
-            ik.set_feet({s: {p: feet[s][p] for p, _ in FOOT_POINT_MASKS} for s in FEET})
+            hold_feet_on_walk(ik, walk, plan.t_walk_end_s, enforce=True)
             ik.set_pelvis_position(None)
-            ik.set_support(walk_support_polygon(feet.values()), enforce=True)
         box, box_yaw = plan.handling_box(t[k])
         solve(k, box, box_yaw, 1.0)
     bar.close()

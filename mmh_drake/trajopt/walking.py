@@ -45,7 +45,6 @@ from ..dynamics.analyze import analyze_columns, analyze_motion
 from ..dynamics.result import KineticsResult
 from ..dynamics.smoothing import smooth_derivatives
 from ..errors import InputError, SolverError
-from ..ik.constraints import FOOT_POINT_MASKS
 from ..ik.frame_ik import PELVIS_TRANSLATION, FrameIK
 from ..ik.report import FrameOutcome, FrameReport
 from ..ik.solvers import SolverStatus
@@ -53,10 +52,10 @@ from ..motion.columns import unwrap_pelvis_angles
 from ..motion.motion import LoadPath, Motion, MotionSource
 from ..planning.box_geometry import handle_positions_W
 from ..planning.carry_path import WalkingTaskPlan, plan_walking_task
-from ..planning.gait import FEET, INITIATION_S, TERMINATION_S
+from ..planning.gait import INITIATION_S, TERMINATION_S
 from ..planning.walk_path import WalkPath, plan_walk
 from ..scene.builder import SceneDescription, build_scene
-from ..simulation.walking import SampledBoxPath, WalkingSolution, standing_foot_points, walk_support_polygon
+from ..simulation.walking import SampledBoxPath, WalkingSolution, hold_feet_on_walk, standing_foot_points
 from ..tasks.schema import Task
 from .dynamics import TORQUE_JOINTS
 from .problem import TrajoptOptions
@@ -297,8 +296,7 @@ def solve_walking_trajopt(task: Task, options: TrajoptOptions = TrajoptOptions()
     peak = peak_torque_ratios(kin.table, strengths)
     cop_all = kin.table["cop_support_margin_m"].to_numpy()
     all_reports, torsion = _reports(ik, plan, walk, motion, reports, walk_frames, cop_all, lift, set_down)
-    motion = Motion(t, q, description.body, load, foot_contact=foot_contact,
-                    frame_ok=np.array([r.success for r in all_reports]), source=MotionSource.TRAJOPT, label=task.name)
+    motion = replace(motion, frame_ok=np.array([r.success for r in all_reports]))
     path = _sampled_path(task, t, p_load, plan.duration_s)
     walking = WalkingSolution(q, tuple(all_reports), path, foot_contact, plan.phase != "walk", plan, walk)
     _, v_columns, _ = smooth_derivatives(t, unwrap_pelvis_angles(motion.columns))
@@ -335,16 +333,11 @@ def _follow(ik: FrameIK, walk: WalkPath, com_path: ComPath, t_walk, q_hold, hold
     p_box = np.zeros((len(t_walk), 3))
     contact = np.ones((len(t_walk), 2), bool)
     for k, tk in enumerate(t_walk):
-        feet = {s: walk.foot_points(s, tk) for s in FEET}
-        on = walk.in_contact(tk)[0]
         z_pelvis = walk.pelvis_position(tk)[0, 2]
         c = com_path.position_at(tk)[0]
-        ik.set_feet({s: {p: feet[s][p] for p, _ in FOOT_POINT_MASKS} for s in FEET},
-                    swing={s: feet[s]["ankle"] for s, o in zip(FEET, on) if not o})
+        on = hold_feet_on_walk(ik, walk, tk, com_target_xy=c)
         ik.set_pelvis_position([np.nan, np.nan, z_pelvis], lower_by_m=PELVIS_DROP_M)
         ik.set_com_position(c)
-        ik.set_support(walk_support_polygon([feet[s] for s, o in zip(FEET, on) if o]), enforce=False,
-                       com_target_xy=c)
         p_box[k] = hold_m + np.array([c[0] - com0[0], c[1] - com0[1], z_pelvis - p_pelvis0[2]])
         guess = q_hold if k == 0 else qs[-1] if k == 1 else 2.0 * qs[-1] - qs[-2]
         # The posture cost pulls toward the frame predicted at constant joint rates (so it
@@ -395,15 +388,16 @@ def _reports(ik: FrameIK, plan: WalkingTaskPlan, walk: WalkPath, motion: Motion,
     by_frame = dict(zip(walk_frames, walk_reports))
     out = []
     torsion = 0.0
+    stance = None
     for k in range(motion.frames):
         if k in by_frame:
             r = replace(by_frame[k], index=k)
         else:
             phase = lift if plan.phase[k] == "lift" else set_down
             when = plan.t_lift_s if plan.phase[k] == "lift" else plan.t_walk_end_s
-            feet = {s: walk.foot_points(s, when) for s in FEET}
-            ik.set_feet({s: {p: feet[s][p] for p, _ in FOOT_POINT_MASKS} for s in FEET})
-            ik.set_support(walk_support_polygon(feet.values()), enforce=False)
+            if when != stance:  # the feet of each handling phase, once
+                hold_feet_on_walk(ik, walk, when)
+                stance = when
             sc.set_box_pose(motion.load.p_WLoad[k], 0.0)
             r = ik.check(k, motion.q[k], SolverStatus(True, phase.status.result), guess="trajopt spline")
             # The sagittal optimization holds the shoulder rotation at 0, its approximation of

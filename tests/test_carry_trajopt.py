@@ -13,14 +13,18 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from mmh_drake.body.geometry import body_geometry
+from mmh_drake.body.joints import CSV_POSITION_COLUMNS
 from mmh_drake.dynamics.analyze import analyze_motion
 from mmh_drake.errors import InputError
 from mmh_drake.planning.gait import plan_footsteps
 from mmh_drake.planning.walk_path import SOLE_POINTS, plan_walk
 from mmh_drake.tasks.loader import load_task
-from mmh_drake.trajopt.walk_com import (GRAVITY_MPS2, ROLLING_PATCH_FRACTION, foot_support, plan_com_path,
-                                        support_region)
-from mmh_drake.trajopt.walking import WALK_COP_MARGIN_M, solve_walking_trajopt, walking_simulation_result
+from mmh_drake.dynamics.smoothing import smooth_derivatives
+from mmh_drake.scene.support import polygon_margin
+from mmh_drake.trajopt.walk_com import (GRAVITY_MPS2, ROLLING_PATCH_FRACTION, FrameSampling, foot_support,
+                                        plan_com_path, support_region)
+from mmh_drake.trajopt.walking import (HOLD_PELVIS_PITCH_MAX_RAD, WALK_COP_MARGIN_M, solve_walking_trajopt,
+                                       walking_simulation_result)
 from mmh_drake.trajopt.problem import TrajoptOptions
 from test_carry import check_contact_schedule_kinetics, check_walk, phase_junction_steps, standing_points
 
@@ -72,6 +76,44 @@ def test_com_program_matches_the_point_mass_it_models():
     assert worst < 1e-3, worst
 
 
+def test_com_program_frame_rows_hold_the_cop_the_kinetics_computes():
+    """With frames, the program's CoP rows are the point-mass CoP the kinetics computes: the
+    path sampled at the frames, with the frames before and after it, smoothed by the kinetics'
+    spline (scipy's, called here on the samples, not the program's operator); that CoP,
+    plus the correction, stays the margin inside the feet at every walk frame."""
+    walk = _walk()
+    c0 = np.array([0.1, 0.0])
+    c1 = c0 + [walk.plan.distance_m, 0.0]
+    t0, t1 = walk.plan.start_time_s, walk.plan.end_time_s
+    dt = 1.0 / 24.0
+    t_before = t0 - dt * np.arange(12, 0, -1)  # a standing lead-in (the lift's frames)
+    t_walk = np.arange(t0, t1 + 1e-9, dt)
+    t_after = t_walk[-1] + dt * np.arange(1, 13)
+
+    def z_of(t):
+        return 0.95 + 0.02 * np.sin(2 * np.pi * 1.7 * (t - t0))
+
+    fixed = np.full((len(t_before) + len(t_walk) + len(t_after), 3), np.nan)
+    fixed[:len(t_before)] = [c0[0], c0[1], z_of(t0)]
+    fixed[len(t_before) + len(t_walk):] = [c1[0], c1[1], z_of(t_walk[-1])]
+    frames = FrameSampling(np.concatenate([t_before, t_walk, t_after]), fixed)
+    e = np.array([0.01, -0.005])
+    path = plan_com_path(walk, z_of, c0, c1, lambda t: walk.pelvis_position(t)[0, :2] + [0.02, 0.0],
+                         correction_xy=lambda t: e, margin_m=0.02, frames=frames)
+    assert path.shortfall_m < 1e-6
+    xyz = fixed.copy()
+    w = frames.walk_frames
+    xyz[w, 0] = np.interp(t_walk, path.time_s, path.p_WCom_xy[:, 0])
+    xyz[w, 1] = np.interp(t_walk, path.time_s, path.p_WCom_xy[:, 1])
+    xyz[w, 2] = z_of(t_walk)
+    _, _, a = smooth_derivatives(frames.time_s, xyz)
+    cop = xyz[w, :2] - (xyz[w, 2] / (GRAVITY_MPS2 + a[w, 2]))[:, None] * a[w, :2]
+    np.testing.assert_allclose(path.frame_point_mass_cop_xy, cop, atol=1e-9)
+    np.testing.assert_allclose(path.frame_time_s, t_walk)
+    margins = [polygon_margin(support_region(walk, tk), p + e) for tk, p in zip(t_walk, cop)]
+    assert min(margins) > 0.02 - 1e-6, min(margins)
+
+
 def test_a_rolling_foot_stands_on_the_strip_at_its_pivot():
     walk = _walk()
     t = np.linspace(walk.plan.start_time_s, walk.plan.end_time_s, 400)
@@ -110,7 +152,10 @@ def test_step_walks_with_dynamic_balance(step):
     assert np.nanmin(margin) >= COP_MARGIN_M, np.nanmin(margin)
     assert step.min_cop_support_margin_m == pytest.approx(np.nanmin(margin), abs=1e-9)
     assert max(step.peak_torque_ratio.values()) <= 1.005
-    assert step.walk_cop_margins_m[-1] >= WALK_COP_MARGIN_M
+    assert max(step.walk_cop_margins_m) >= WALK_COP_MARGIN_M
+    # The lift ends, and the walk starts, with the pelvis near upright (its pitch bound).
+    hold = step.lift.motion.columns[-1, CSV_POSITION_COLUMNS.index("pelvis_pitch")]
+    assert abs(hold) <= HOLD_PELVIS_PITCH_MAX_RAD + 1e-6, hold
 
 
 def test_step_kinetics_single_support_and_momentum(step):

@@ -53,8 +53,8 @@ from ..scene.support import polygon_halfplanes, support_polygon
 from ..tasks.schema import ShoulderLawForm, Task, Technique
 from .clearance import BoxClearance
 from .dynamics import GROUND_ROWS, TORQUE_JOINTS, SagittalKnotDynamics
-from .parametrization import (COORDINATE_NAMES, SAGITTAL_COORDINATES, FootAnchoredPelvis, GripWidthAbduction,
-                              RestSplineBasis, SagittalCoordinates)
+from .parametrization import (COORDINATE_NAMES, LEG_CHAIN, SAGITTAL_COORDINATES, FootAnchoredPelvis,
+                              GripWidthAbduction, RestSplineBasis, SagittalCoordinates)
 from ..body.strength import joint_strengths
 
 #: Weight (s^4) of the mean squared reduced joint acceleration (rad/s^2) against the mean
@@ -102,7 +102,9 @@ class TrajoptOptions:
     positions, like NIOSH's horizontal distance, are measured from the feet);
     ``whole_body_knots`` the knots of the whole-body problem (any lift that is not
     symmetric, :mod:`mmh_drake.trajopt.whole_body`), whose dynamics are imposed at the
-    knots and the midpoints between them."""
+    knots and the midpoints between them; ``end_pelvis_pitch_max_rad`` bounds the pelvis
+    pitch of the end posture of a symmetric lift (|pitch| <= it, rad, W's y; None: free),
+    which the lift of a walking task sets (:data:`~mmh_drake.trajopt.walking.HOLD_PELVIS_PITCH_MAX_RAD`)."""
 
     knots: int = 25
     control_points: int = 10
@@ -114,6 +116,7 @@ class TrajoptOptions:
     free_stance: bool = False
     stance_range_m: float = STANCE_RANGE_M
     whole_body_knots: int = 12
+    end_pelvis_pitch_max_rad: float | None = None
 
 
 @dataclass(frozen=True)
@@ -213,6 +216,13 @@ class SagittalLiftProblem:
             r0 = np.clip(co.reduce(self.initial_columns), lo, hi)  # a fitted posture may sit on a range limit
             self.initial_reduced = r0
             self.bindings["initial_posture"] = prog.AddBoundingBoxConstraint(r0, r0, self.Z[0])
+        if options.end_pelvis_pitch_max_rad is not None:
+            # The pelvis pitch is linear in the leg angles (FootAnchoredPelvis.angles); the end
+            # posture is the last spline value (q(T) = Z[-1], at rest there).
+            legs = [COORDINATE_NAMES.index(n) for n in LEG_CHAIN[::-1]]  # hip, knee, ankle
+            a = -np.asarray(co.pelvis.signs, float)
+            m = float(options.end_pelvis_pitch_max_rad)
+            self.bindings["end_pelvis_pitch"] = prog.AddLinearConstraint(a[None, :], [-m], [m], self.Z[-1, legs])
         for name, (a, b) in TECHNIQUE_PICKUP_BOUNDS_DEG[options.technique].items():
             j = COORDINATE_NAMES.index(name)
             self.bindings[f"technique:{name}"] = prog.AddBoundingBoxConstraint(np.radians(a), np.radians(b),

@@ -28,6 +28,16 @@ Program, on a uniform grid of ``dt`` (``COM_GRID_S``), decision variables the Co
   feet as that path was planned for). The slack is an exact penalty: zero whenever the
   region can hold the centre of pressure, else it says where and by how much it cannot.
 
+With ``frames`` (:class:`FrameSampling`, what :mod:`mmh_drake.trajopt.walking` passes first)
+the CoP rows are not on the grid but at the motion's frames, where the acceptance judges
+it: the CoM sampled at the frames (with the frames before and after the walk, which the
+kinetics smooths together with it), its acceleration and the height's by the kinetics'
+smoothing spline (:func:`~mmh_drake.dynamics.smoothing.smooth_derivatives`, linear in the
+samples, so the rows stay linear in ``c``). On the grid, a CoM acceleration shorter than the
+smoothing's cut-off moves the model's CoP but not the one the kinetics computes, and the
+correction of the next solve undoes it; at the frames the model sees the accelerations the
+kinetics will.
+
 Solved by Drake's ``Solve`` (OSQP or Clarabel, whichever it picks for a QP).
 
 The support region of a foot in contact (model choice, stricter than the sole's outline that
@@ -39,11 +49,12 @@ or about its toe (heel up before toe off) only the strip of the sole
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.solvers import MathematicalProgram, Solve
 
+from ..dynamics.smoothing import DEFAULT_CUTOFF_HZ, smooth_derivatives
 from ..errors import SolverError
 from ..planning.gait import FEET
 from ..planning.walk_path import SOLE_POINTS, WalkPath
@@ -69,12 +80,34 @@ ROLLING_PITCH_RAD = 1e-3
 
 
 @dataclass(frozen=True)
+class FrameSampling:
+    """Where the motion is judged: the frames at which the whole body follows the CoM path
+    and at which the project's kinetics computes the needed CoP from accelerations smoothed
+    by :func:`~mmh_drake.dynamics.smoothing.smooth_derivatives` (cut-off ``cutoff_hz``).
+    ``time_s`` (m,) all frames the kinetics smooths together (s, increasing); ``fixed_xyz``
+    (m, 3) the CoM at the frames that are not the walk's (before it, after it; m, W) and NaN
+    at the walk's frames, whose horizontal CoM is the program's and whose height is
+    ``com_height_m``."""
+
+    time_s: np.ndarray
+    fixed_xyz: np.ndarray
+    cutoff_hz: float = DEFAULT_CUTOFF_HZ
+
+    @property
+    def walk_frames(self) -> np.ndarray:
+        return np.flatnonzero(np.isnan(self.fixed_xyz[:, 0]))
+
+
+@dataclass(frozen=True)
 class ComPath:
     """The planned horizontal CoM of a walk: ``time_s`` (N,) the grid (s); ``p_WCom_xy``
     (N, 2) and its acceleration ``a_WCom_xy`` (m, m/s^2, W); ``z_m`` (N,) the CoM height the
     model used; ``zmp_xy`` (N, 2) the point-mass centre of pressure plus the correction;
     ``support_margin_m`` (N,) its distance inside the support region (negative: outside);
-    ``shortfall_m`` the largest slack (0 when the region held it everywhere)."""
+    ``shortfall_m`` the largest slack (0 when the region held it everywhere). With frames
+    (:class:`FrameSampling`): ``frame_time_s`` the walk's frames and ``frame_point_mass_cop_xy``
+    the point-mass CoP there from the kinetics' smoothed accelerations, without the
+    correction (m, W); else empty."""
 
     time_s: np.ndarray
     p_WCom_xy: np.ndarray
@@ -83,6 +116,8 @@ class ComPath:
     zmp_xy: np.ndarray
     support_margin_m: np.ndarray
     shortfall_m: float
+    frame_time_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    frame_point_mass_cop_xy: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
 
     def position_at(self, t_s) -> np.ndarray:
         """(n, 2) CoM at times ``t_s`` (linear between the grid's samples, 10 ms apart)."""
@@ -128,7 +163,7 @@ def support_region(walk: WalkPath, t_s: float) -> np.ndarray:
 
 def plan_com_path(walk: WalkPath, com_height_m, p_WCom_start_xy, p_WCom_end_xy, reference_xy,
                   correction_xy=None, margin_m: float = 0.01, extra_margin_m=None,
-                  dt_s: float = COM_GRID_S) -> ComPath:
+                  dt_s: float = COM_GRID_S, frames: FrameSampling | None = None) -> ComPath:
     """Solve the CoM program of ``walk`` (see the module doc) from rest at
     ``p_WCom_start_xy`` to rest at ``p_WCom_end_xy`` (m, W). ``com_height_m``,
     ``reference_xy`` and ``correction_xy`` are callables of time (s) giving the CoM height
@@ -158,7 +193,25 @@ def plan_com_path(walk: WalkPath, com_height_m, p_WCom_start_xy, p_WCom_end_xy, 
     # p_k = c_k - h_k (c_k+1 - 2 c_k + c_k-1) / dt^2, h_k = z_k / (g + z''_k): linear in c.
     h = z / (GRAVITY_MPS2 + zdd)
     regions = [support_region(walk, tk) for tk in t]
+    frame_rows = None
+    if frames is not None:
+        frame_rows = _frame_cop_rows(frames, t, com_height_m)
+        M, m0 = frame_rows
+        walk_t = frames.time_s[frames.walk_frames]
+        sf = prog.NewContinuousVariables(len(walk_t), "s_frame")
+        prog.AddBoundingBoxConstraint(0.0, np.inf, sf)
+        prog.AddLinearCost(W_SLACK * np.ones(len(walk_t)), sf)
+        for j, tj in enumerate(walk_t):
+            A, b = polygon_halfplanes(support_region(walk, tj))
+            ej = np.zeros(2) if correction_xy is None else np.asarray(correction_xy(tj), float)
+            xj = 0.0 if extra_margin_m is None else float(np.ravel(extra_margin_m(tj))[0])
+            keep = np.flatnonzero(np.abs(M[j]) > 1e-9 * np.abs(M[j]).max())
+            coeffs = np.hstack([A[:, :1] * M[j, keep], A[:, 1:] * M[j, keep], -np.ones((len(b), 1))])
+            variables = np.concatenate([c[keep, 0], c[keep, 1], [sf[j]]])
+            prog.AddLinearConstraint(coeffs, np.full(len(b), -np.inf), b - margin_m - xj - A @ (ej + m0[j]), variables)
     for k in range(1, n - 1):
+        if frame_rows is not None:
+            break  # the rows are at the frames, where the motion is judged
         A, b = polygon_halfplanes(regions[k])
         a = h[k] / dt ** 2
         # Rows A (c_k (1 + 2a) - a c_k-1 - a c_k+1) - s_k <= b - margin - A e_k, per axis pair.
@@ -183,7 +236,34 @@ def plan_com_path(walk: WalkPath, com_height_m, p_WCom_start_xy, p_WCom_end_xy, 
     acc[1:-1] = (cs[2:] - 2.0 * cs[1:-1] + cs[:-2]) / dt ** 2
     zmp = cs - h[:, None] * acc + e
     margin = np.array([polygon_margin(r, p) for r, p in zip(regions, zmp)])
-    return ComPath(t, cs, acc, z, zmp, margin, float(np.max(result.GetSolution(s))))
+    if frame_rows is None:
+        return ComPath(t, cs, acc, z, zmp, margin, float(np.max(result.GetSolution(s))))
+    M, m0 = frame_rows
+    return ComPath(t, cs, acc, z, zmp, margin, float(np.max(result.GetSolution(sf))),
+                   frames.time_s[frames.walk_frames], M @ cs + m0)
+
+
+def _frame_cop_rows(frames: FrameSampling, t_grid: np.ndarray, com_height_m) -> tuple[np.ndarray, np.ndarray]:
+    """(M (w, n), m0 (w, 2)): the point-mass CoP at the walk's frames that the kinetics
+    computes, ``p = M c + m0`` for the CoM program's grid values ``c`` (n, 2): the CoM at
+    the frames (linear between grid samples) minus ``z / (g + z'') c''``, with ``c''`` and
+    ``z''`` the smoothed second derivatives of :class:`FrameSampling` over all its frames
+    (a linear operator of the frame values)."""
+    tf = np.asarray(frames.time_s, float)
+    walk = frames.walk_frames
+    P = np.zeros((len(tf), len(t_grid)))  # frame values from grid values (walk frames only)
+    for i, tk in zip(walk, tf[walk]):
+        j = int(np.clip(np.searchsorted(t_grid, tk) - 1, 0, len(t_grid) - 2))
+        u = float(np.clip((tk - t_grid[j]) / (t_grid[j + 1] - t_grid[j]), 0.0, 1.0))
+        P[i, j], P[i, j + 1] = 1.0 - u, u
+    fixed = np.nan_to_num(frames.fixed_xyz)
+    _, _, S2 = smooth_derivatives(tf, np.eye(len(tf)), frames.cutoff_hz)  # a_f = S2 y_f
+    z = fixed[:, 2].copy()
+    z[walk] = [float(com_height_m(tk)) for tk in tf[walk]]
+    h = (z / (GRAVITY_MPS2 + S2 @ z))[walk]
+    M = P[walk] - h[:, None] * (S2[walk] @ P)
+    m0 = fixed[walk, :2] - h[:, None] * (S2[walk] @ fixed[:, :2])
+    return M, m0
 
 
 def _second_difference(x, dt: float) -> np.ndarray:

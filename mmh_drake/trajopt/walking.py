@@ -19,7 +19,12 @@ phases, each at rest at both ends; each is solved so that the floor can produce 
    that motion gives the centre of pressure the whole body needs; its difference from the
    point-mass model's corrects the CoM program, which is solved again, up to
    :data:`MAX_CORRECTIONS` times, until the needed CoP is at least :data:`WALK_COP_MARGIN_M`
-   inside the feet at every walk frame. The walk fails if at best it is outside the feet;
+   inside the feet at every walk frame. The program keeps the CoP on the feet first at the
+   frames, with the kinetics' smoothed accelerations (:attr:`WalkComModel.FRAMES`), and if
+   that falls short again on its own 10 ms grid (:attr:`WalkComModel.GRID`); the better walk
+   is kept. The walk fails if at best it is outside the feet. The lift ends with the pelvis
+   near upright (:data:`HOLD_PELVIS_PITCH_MAX_RAD`), so the hips have the extension a step
+   needs;
 3. **set-down** from the hold onto the platform: the trajectory optimization of
    :attr:`WalkingTaskPlan.set_down_task`, starting from the posture the walk ends with (its
    sagittal part: the optimization of a symmetric lift holds both sides alike).
@@ -34,6 +39,8 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, replace
+from enum import Enum
+from typing import NamedTuple
 
 import numpy as np
 from scipy.interpolate import CubicSpline
@@ -62,7 +69,7 @@ from .problem import TrajoptOptions
 from .result import TrajoptResult, TrajoptSolver
 from .simulation_result import TrajoptSimulationResult
 from .solve import solve_trajopt
-from .walk_com import ComPath, plan_com_path
+from .walk_com import ComPath, FrameSampling, plan_com_path
 
 #: Names of the shoulder-law rows of :meth:`FrameIK.check` (either form).
 SHOULDER_LAW_ROWS = ("listing_", "donders_")
@@ -91,12 +98,57 @@ HOLD_PULL = 0.3
 #: pelvis off that path by a few cm (subject 1, 1.62 m, could not reach its feet at the fifth
 #: walk frame of step_slow_20lb with the height held). It may not go higher than the plan.
 PELVIS_DROP_M = 0.02
+#: The largest pelvis pitch (rad, either way) of the posture the lift ends with, the walk's
+#: hold. People walk with the pelvis within a few degrees of its standing tilt (pelvic tilt
+#: range about 4 deg over a stride, Perry & Burnfield 2010, "Gait Analysis", ch. 8), and the
+#: stance hip extends some 10-20 deg by toe off (Winter 1991, "The Biomechanics and Motor
+#: Control of Human Gait"). Left free, the lift's torque optimum holds the box with the pelvis
+#: tilted 33 deg back and the hips at their 30 deg extension limit, which leaves a walk no hip
+#: extension: it then pitches the pelvis at every step. Model choice: 10 deg.
+HOLD_PELVIS_PITCH_MAX_RAD = math.radians(10.0)
 #: Samples (per second) at which each handling phase's spline is resampled before it is
 #: interpolated at the task's frames.
 PHASE_SAMPLES_PER_S = 100
 #: Rest (s) appended after the walk for the kinetics of the correction (the walk ends at rest;
 #: the smoothing filter needs frames on both sides).
 REST_PAD_S = 0.5
+
+
+class WalkComModel(Enum):
+    """Where the CoM program of the walk keeps the needed centre of pressure on the feet
+    (:func:`~mmh_drake.trajopt.walk_com.plan_com_path`)."""
+
+    #: At the motion's frames, from the accelerations the kinetics' smoothing gives there
+    #: (:class:`~mmh_drake.trajopt.walk_com.FrameSampling`): what the acceptance judges.
+    FRAMES = "frames"
+    #: On the program's own 10 ms grid, from its finite-difference accelerations.
+    GRID = "grid"
+
+
+class _WalkRound(NamedTuple):
+    """One solve of the walk: the least needed-CoP margin over its frames (m), which
+    correction it was, the CoM program and the frames it gave."""
+
+    margin_m: float
+    correction: int
+    com_path: ComPath
+    q: np.ndarray
+    reports: list
+    p_box: np.ndarray
+    contact: np.ndarray
+
+
+class _Balanced(NamedTuple):
+    """The corrections of one :class:`WalkComModel`: the best round (None if the first
+    failed), each round's margin (m), and the failed frame that stopped them ("" if none)."""
+
+    best: _WalkRound | None
+    rounds: tuple[float, ...]
+    failure: str
+
+    @property
+    def margin_m(self) -> float:
+        return -np.inf if self.best is None else self.best.margin_m
 
 
 @dataclass(frozen=True, eq=False)
@@ -134,6 +186,8 @@ class WalkingTrajoptResult:
     walk_s: float
     wall_time_s: float
     failure: str = ""
+    #: Where the kept CoM program held the CoP (None: no walk was solved).
+    com_model: WalkComModel | None = None
 
     @property
     def success(self) -> bool:
@@ -166,6 +220,7 @@ class WalkingTrajoptResult:
         return {"method": "trajopt", "trajopt_formulation": "lift, walk, set-down",
                 "trajopt_solver": self.solver.value, "knots": self.lift.knots_used, "solve_s": self.solve_s,
                 "walk_s": self.walk_s, "walk_com_corrections": self.corrections,
+                "walk_com_model": None if self.com_model is None else self.com_model.value,
                 "walk_cop_margins_m": list(self.walk_cop_margins_m),
                 "walk_com_shortfall_m": None if self.com_path is None else self.com_path.shortfall_m,
                 "phase_join_jump_rad": self.phase_join_jump_rad,
@@ -200,8 +255,10 @@ def solve_walking_trajopt(task: Task, options: TrajoptOptions = TrajoptOptions()
         plan = plan_walking_task(task, math.ceil(plan.duration_s * MIN_FRAME_RATE_HZ), g, half_step_width_m=half_width,
                                  initiation_s=INITIATION_S, termination_s=TERMINATION_S)
     t = plan.time_s
-    lift = solve_trajopt(plan.lift_task, options, solver, frames=_phase_frames(plan.t_lift_s), body=description.body,
-                         initial_posture=initial_posture)
+    # The lift ends in a posture fit to walk (HOLD_PELVIS_PITCH_MAX_RAD).
+    lift_options = replace(options, end_pelvis_pitch_max_rad=HOLD_PELVIS_PITCH_MAX_RAD)
+    lift = solve_trajopt(plan.lift_task, lift_options, solver, frames=_phase_frames(plan.t_lift_s),
+                         body=description.body, initial_posture=initial_posture)
     if not lift.success:
         return _failed(task, options, solver, lift, f"lift phase: {lift.describe_failure()}", t_start)
 
@@ -227,40 +284,54 @@ def solve_walking_trajopt(task: Task, options: TrajoptOptions = TrajoptOptions()
 
     walk_frames = np.flatnonzero(plan.phase == "walk")
     t_walk = np.concatenate([t[walk_frames], [plan.t_walk_end_s]])  # and the walk's end, for the set-down
-    correction = extra = None
-    margins = []
     com_end = com0[:2] + [plan.footsteps.distance_m, 0.0]
-    margin_m = options.cop_margin_m
-    best = None
-    for it in range(MAX_CORRECTIONS + 1):
-        com_path = plan_com_path(walk, height, com0[:2], com_end, reference, correction, margin_m,
-                                 None if extra is None else _interpolator(t_walk, extra[:, None]))
-        q_walk, reports, p_box, contact = _follow(ik, walk, com_path, t_walk, q_hold, plan.hold_m, com0, p_pelvis0)
-        failed = [r for r in reports if not r.success]
-        if failed:
-            return _failed(task, options, solver, lift, f"walk frame at t = {t_walk[failed[0].index]:.2f} s: "
-                           f"{failed[0].describe()}", t_start, walk_s=time.perf_counter() - t0,
-                           margins=tuple(margins))
-        cop, cop_margin = _walk_cop(description.body, task, t[plan.phase == "lift"], lift_cols, t_walk, q_walk,
-                                    scene, lift, plan, p_box, contact)
-        margins.append(float(np.min(cop_margin)))
-        if best is None or margins[-1] > best[0]:
-            best = (margins[-1], it, com_path, q_walk, reports, p_box, contact)
-        if margins[-1] >= WALK_COP_MARGIN_M:
-            break
-        # Where the floor would have to pull (no upward force), no CoP: no correction there.
-        error = np.nan_to_num(cop - com_path.point_mass_cop_at(t_walk))
-        correction = _interpolator(t_walk, error)
-        # Where the whole body's CoP still came too close to the edge, keep the model's further in.
-        short = np.clip(WALK_COP_MARGIN_M + MARGIN_STEP_M - cop_margin, 0.0, 5.0 * MARGIN_STEP_M)
-        extra = short if extra is None else extra + short
+    t_lift = t[plan.phase == "lift"]
+
+    def balance(sampling: FrameSampling | None) -> _Balanced:
+        """The corrections of the module doc with the CoM program's CoP rows at ``sampling``'s
+        frames (None: on its own grid): the best round, or the first failed frame's report."""
+        correction = extra = None
+        rounds = []
+        best = None
+        for it in range(MAX_CORRECTIONS + 1):
+            com_path = plan_com_path(walk, height, com0[:2], com_end, reference, correction, options.cop_margin_m,
+                                     None if extra is None else _interpolator(t_walk, extra[:, None]), frames=sampling)
+            q_walk, reports, p_box, contact = _follow(ik, walk, com_path, t_walk, q_hold, plan.hold_m, com0, p_pelvis0)
+            failed = [r for r in reports if not r.success]
+            if failed:
+                frame = f"walk frame at t = {t_walk[failed[0].index]:.2f} s: {failed[0].describe()}"
+                return _Balanced(best, tuple(rounds), frame)
+            cop, cop_margin = _walk_cop(description.body, task, t_lift, lift_cols, t_walk, q_walk, scene, lift, plan,
+                                        p_box, contact)
+            rounds.append(float(np.min(cop_margin)))
+            if best is None or rounds[-1] > best.margin_m:
+                best = _WalkRound(rounds[-1], it, com_path, q_walk, reports, p_box, contact)
+            if rounds[-1] >= WALK_COP_MARGIN_M:
+                break
+            model = com_path.point_mass_cop_at(t_walk) if sampling is None else com_path.frame_point_mass_cop_xy
+            # Where the floor would have to pull (no upward force), no CoP: no correction there.
+            correction = _interpolator(t_walk, np.nan_to_num(cop - model))
+            # Where the whole body's CoP still came too close to the edge, keep the model's further in.
+            short = np.clip(WALK_COP_MARGIN_M + MARGIN_STEP_M - cop_margin, 0.0, 5.0 * MARGIN_STEP_M)
+            extra = short if extra is None else extra + short
+        return _Balanced(best, tuple(rounds), "")
+
+    # The CoP rows at the frames first; on the CoM program's own grid where that falls short.
+    tried = [(WalkComModel.FRAMES, balance(_frame_sampling(scene, t_lift, lift_cols, _load_at(lift.motion, t_lift),
+                                                           t_walk, com_end, height(t_walk[-1]))))]
+    if tried[0][1].margin_m < WALK_COP_MARGIN_M:
+        tried.append((WalkComModel.GRID, balance(None)))
     walk_s = time.perf_counter() - t0
-    margin, used, com_path, q_walk, reports, p_box, contact = best  # the corrections need not improve every time
+    margins = tuple(m for _, b in tried for m in b.rounds)
+    com_model, balanced = max(tried, key=lambda mb: mb[1].margin_m)
+    if balanced.best is None:
+        return _failed(task, options, solver, lift, balanced.failure, t_start, walk_s=walk_s, margins=margins)
+    margin, used, com_path, q_walk, reports, p_box, contact = balanced.best
     if margin < 0.0:
         how = f"is {-margin:.3f} m outside the feet" if np.isfinite(margin) else "is nowhere: the floor would have to pull"
         return _failed(task, options, solver, lift, f"walk: the needed centre of pressure {how} at best, after "
-                       f"{len(margins) - 1} correction(s) of the CoM path", t_start, walk_s=walk_s,
-                       margins=tuple(margins), com_path=com_path)
+                       f"{len(margins)} solve(s) of the CoM path with {' and '.join(m.value for m, _ in tried)} "
+                       "CoP rows", t_start, walk_s=walk_s, margins=margins, com_path=com_path)
 
     # The set-down, from the posture the walk ends with (in the final stance's frame).
     q_end = q_walk[-1]
@@ -300,10 +371,9 @@ def solve_walking_trajopt(task: Task, options: TrajoptOptions = TrajoptOptions()
     path = _sampled_path(task, t, p_load, plan.duration_s)
     walking = WalkingSolution(q, tuple(all_reports), path, foot_contact, plan.phase != "walk", plan, walk)
     _, v_columns, _ = smooth_derivatives(t, unwrap_pelvis_angles(motion.columns))
-    return WalkingTrajoptResult(task, options, solver, lift, set_down, walking, com_path, used, tuple(margins), motion,
+    return WalkingTrajoptResult(task, options, solver, lift, set_down, walking, com_path, used, margins, motion,
                                 kin, v_columns, float(np.nanmin(cop_all)), peak, jump, float(np.degrees(torsion)),
-                                walk_s,
-                                time.perf_counter() - t_start)
+                                walk_s, time.perf_counter() - t_start, com_model=com_model)
 
 
 def _phase_frames(duration_s: float) -> int:
@@ -323,6 +393,27 @@ def _load_at(motion: Motion, t_s) -> np.ndarray:
 def _interpolator(t_s, values):
     t_s, values = np.asarray(t_s, float), np.asarray(values, float)
     return lambda tk: np.array([np.interp(tk, t_s, values[:, i]) for i in range(values.shape[1])])
+
+
+def _frame_sampling(scene, t_lift, lift_cols, p_load_lift, t_walk, com_end_xy, com_end_z: float) -> FrameSampling:
+    """The frames the walk's kinetics smooths together (:func:`_walk_cop`): the lift's, with
+    the CoM of body and box there, the walk's, and the rest after it at the end CoM."""
+    com_lift = []
+    for cols, p_load in zip(lift_cols, p_load_lift):
+        scene.plant.SetPositions(scene.plant_context, scene.columns.to_q(cols))
+        scene.set_box_pose(p_load, 0.0)
+        com_lift.append(scene.plant.CalcCenterOfMassPositionInWorld(scene.plant_context))
+    pad = _rest_pad(t_walk)
+    fixed = np.full((len(t_lift) + len(t_walk) + len(pad), 3), np.nan)
+    fixed[:len(t_lift)] = com_lift
+    fixed[len(t_lift) + len(t_walk):] = [com_end_xy[0], com_end_xy[1], com_end_z]
+    return FrameSampling(np.concatenate([t_lift, t_walk, pad]), fixed)
+
+
+def _rest_pad(t_walk) -> np.ndarray:
+    """Frame times (s) of the rest appended after the walk (:data:`REST_PAD_S`)."""
+    dt = float(np.median(np.diff(t_walk)))
+    return t_walk[-1] + dt * np.arange(1, int(REST_PAD_S / dt) + 1)
 
 
 def _follow(ik: FrameIK, walk: WalkPath, com_path: ComPath, t_walk, q_hold, hold_m, com0, p_pelvis0):
@@ -362,9 +453,8 @@ def _follow(ik: FrameIK, walk: WalkPath, com_path: ComPath, t_walk, q_hold, hold
 def _walk_cop(body, task, t_lift, lift_cols, t_walk, q_walk, scene, lift, plan, p_box, contact):
     """The whole body's needed CoP (n, 2) and its margin over the feet in contact (n,) at the
     walk frames, from the inverse dynamics of lift + walk + a rest after it."""
-    dt = float(np.median(np.diff(t_walk)))
-    pad = np.arange(1, int(REST_PAD_S / dt) + 1)
-    t = np.concatenate([t_lift, t_walk, t_walk[-1] + dt * pad])
+    pad = _rest_pad(t_walk)
+    t = np.concatenate([t_lift, t_walk, pad])
     walk_cols = np.array([scene.columns.to_columns(q) for q in q_walk])
     cols = np.vstack([lift_cols, walk_cols, np.repeat(walk_cols[-1:], len(pad), axis=0)])
     p_load = np.vstack([_load_at(lift.motion, t_lift), p_box, np.repeat(p_box[-1:], len(pad), axis=0)])

@@ -169,6 +169,20 @@ def test_disable_unknown_constraint_is_an_input_error():
         ik.solve(0, [0.47, 0.0, 0.14], 0.0, q_guess=np.zeros(3))
 
 
+def test_path_targets_refuse_non_finite_values():
+    """A NaN bound would abort Drake's solver (no exception): the CoM and pelvis targets are
+    checked first. NaN in a pelvis coordinate means free, as documented; infinity is not."""
+    ik = FrameIK(load_task("default"))
+    with pytest.raises(InputError, match="p_xy"):
+        ik.set_com_position([np.nan, 0.0])
+    with pytest.raises(InputError, match="p_WPelvis"):
+        ik.set_pelvis_position([0.0, np.inf, 0.9])
+    with pytest.raises(InputError, match="p_WPelvis"):
+        ik.set_pelvis_position([np.nan, np.nan, 0.9], lower_by_m=-0.01)
+    ik.set_pelvis_position([np.nan, np.nan, 0.9], lower_by_m=0.02)
+    ik.set_com_position(None)
+
+
 def test_feet_by_contact_state_single_support():
     """With only the right foot in contact, the left foot is free and the balance polygon is
     the right sole alone: the CoM of a solved standing frame lies over the right foot

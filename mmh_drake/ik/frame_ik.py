@@ -163,7 +163,10 @@ class FrameIK:
     def set_pelvis_position(self, p_WPelvis=None, lower_by_m: float = 0.0) -> None:
         """Hold the pelvis origin at ``p_WPelvis`` (m, W; NaN leaves a coordinate free), or
         free it (None); ``lower_by_m`` lets its height go that much (m) below the given one."""
-        p = np.full(3, np.nan) if p_WPelvis is None else np.asarray(p_WPelvis, float)
+        p = np.full(3, np.nan) if p_WPelvis is None else np.asarray(p_WPelvis, float).reshape(3)
+        if np.any(np.isinf(p)) or not np.isfinite(lower_by_m) or lower_by_m < 0.0:
+            raise InputError("p_WPelvis", f"{p} (lower_by_m {lower_by_m})",
+                             "finite coordinates or NaN (free), lower_by_m >= 0")
         lo, hi = np.where(np.isnan(p), -np.inf, p), np.where(np.isnan(p), np.inf, p)
         lo[2] -= lower_by_m
         b = self.bindings.get("pelvis_path")
@@ -174,6 +177,9 @@ class FrameIK:
         """Hold the horizontal CoM of body + load at ``p_xy`` (m, W; within
         :data:`COM_PATH_TOL_M`, which :meth:`check` measures), or free it (None)."""
         self.com_target_xy = None if p_xy is None else np.asarray(p_xy, float).reshape(2)
+        if self.com_target_xy is not None and not np.all(np.isfinite(self.com_target_xy)):
+            # A NaN bound aborts Drake's solver process; say so here instead.
+            raise InputError("p_xy", f"{self.com_target_xy}", "a finite horizontal CoM position (m, W)")
         lo = np.full(2, -np.inf) if p_xy is None else self.com_target_xy
         hi = np.full(2, np.inf) if p_xy is None else self.com_target_xy
         self.bindings["com_path"].evaluator().set_bounds(lo, hi)

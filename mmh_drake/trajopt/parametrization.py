@@ -228,7 +228,8 @@ class SagittalCoordinates:
         with slope 0 (a constant rotation), or Listing's plane approximated by rotation 0.
         In a sagittal lift the abduction only holds the grip width (a few degrees), and
         rotation 0 leaves a torsion off Listing's plane of the order of flexion x abduction
-        / 2 (reported per motion: ``listing_torsion_deg`` in the summary). A Donders
+        / 2 (measured per frame by the independent check of a walking task's handling
+        phases: ``max_listing_torsion_deg`` in its summary; not yet for a lift). A Donders
         surface or another pair of angles is not supported."""
         linear = law.form is ShoulderLawForm.LINEAR
         if law.enabled and (law.form is ShoulderLawForm.DONDERS or (linear and (

@@ -329,9 +329,11 @@ def solve_walking_trajopt(task: Task, options: TrajoptOptions = TrajoptOptions()
     margin, used, com_path, q_walk, reports, p_box, contact = balanced.best
     if margin < 0.0:
         how = f"is {-margin:.3f} m outside the feet" if np.isfinite(margin) else "is nowhere: the floor would have to pull"
+        stopped = "".join(f"; the {m.value} model's corrections stopped at a {b.failure}"
+                          for m, b in tried if b.failure)
         return _failed(task, options, solver, lift, f"walk: the needed centre of pressure {how} at best, after "
                        f"{len(margins)} solve(s) of the CoM path with {' and '.join(m.value for m, _ in tried)} "
-                       "CoP rows", t_start, walk_s=walk_s, margins=margins, com_path=com_path)
+                       f"CoP rows{stopped}", t_start, walk_s=walk_s, margins=margins, com_path=com_path)
 
     # The set-down, from the posture the walk ends with (in the final stance's frame).
     q_end = q_walk[-1]

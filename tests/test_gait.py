@@ -126,3 +126,28 @@ def test_lead_foot_left():
     plan = plan_footsteps(2.0, 1.75, lead_foot="l", half_step_width_m=W)
     assert [f.foot for f in plan.steps_taken][:2] == ["l", "r"]
     assert plan.steps_taken[0].y_m == W
+
+
+@pytest.mark.parametrize("d, h, v", CASES[2:], ids=[f"{d:.2f}m" for d, _, _ in CASES[2:]])
+def test_start_steps_speed_up(d, h, v):
+    """A walk long enough speeds up over its first steps: those at the given fractions of the
+    step length, then full steps, at the same step period; it still ends side by side at the
+    destination, with no step under half a step except the closing one."""
+    fractions = (0.6, 0.85)
+    plan = plan_footsteps(d, h, v, start_time_s=0.4, half_step_width_m=W, start_step_fractions=fractions)
+    L = plan.gait.step_length_m
+    lengths = np.diff([0.0] + [f.x_m for f in plan.steps_taken])
+    np.testing.assert_allclose(lengths[:2], np.multiply(fractions, L), atol=1e-12)
+    assert np.all(lengths[:-1] >= 0.5 * L - 1e-12) and np.all(lengths <= L + 1e-12) and lengths[-1] == 0.0
+    assert sum(lengths) == pytest.approx(d, abs=1e-12)
+    assert np.allclose(np.diff(plan.heel_strike_times_s), plan.gait.step_period_s)
+
+
+def test_start_steps_leave_a_short_walk_alone():
+    """A walk too short to speed up over them (the step task's one step) is planned as without."""
+    a = plan_footsteps(0.5, 1.75, half_step_width_m=W)
+    b = plan_footsteps(0.5, 1.75, half_step_width_m=W, start_step_fractions=(0.6, 0.85))
+    assert [(f.x_m, f.time_on_s, f.time_off_s) for f in a.footsteps] == \
+        [(f.x_m, f.time_on_s, f.time_off_s) for f in b.footsteps]
+    with pytest.raises(InputError, match=r"start_step_fractions\[1\]"):
+        plan_footsteps(3.0, 1.75, half_step_width_m=W, start_step_fractions=(0.6, 1.5))

@@ -103,12 +103,13 @@ class WalkingTaskPlan:
 
 def plan_walking_task(task: Task, frames: int | None = None, geometry: BodyGeometry | None = None,
                       half_step_width_m: float | None = None, initiation_s: float = 0.0,
-                      termination_s: float = 0.0) -> WalkingTaskPlan:
+                      termination_s: float = 0.0, start_step_fractions: tuple[float, ...] = ()) -> WalkingTaskPlan:
     """Plan the lift, the footsteps and the set-down of a step or carry ``task`` at
     ``frames`` frames (default the task's, 100). ``half_step_width_m`` is the feet's
     lateral offset (default the hip joints', :attr:`BodyGeometry.hip_half_width_m`).
     ``initiation_s`` and ``termination_s`` lengthen the walk's first and last double support
-    (s; :func:`mmh_drake.planning.gait.plan_footsteps`).
+    (s) and ``start_step_fractions`` shorten its first steps
+    (:func:`mmh_drake.planning.gait.plan_footsteps`).
     Raises SolverError if a handling path would hit the floor or the platform."""
     if task.walk is None:
         raise InputError("task", f"{task.name} is a {task.kind} task, not a step or carry", "kind step or carry")
@@ -139,7 +140,7 @@ def plan_walking_task(task: Task, frames: int | None = None, geometry: BodyGeome
     w = g.hip_half_width_m if half_step_width_m is None else half_step_width_m
     steps = plan_footsteps(walk.distance_m, task.subject.stature_m, walk.speed_m_per_s, t_lift,
                            half_step_width_m=w, lead_foot=walk.lead_foot, initiation_s=initiation_s,
-                           termination_s=termination_s)
+                           termination_s=termination_s, start_step_fractions=start_step_fractions)
     t_walk_end = steps.end_time_s
     total = t_walk_end + t_set
     t = np.linspace(0.0, total, int(n))

@@ -41,6 +41,16 @@ Winter, D. A., Ishac, M. G. & Gilchrist, L. (1993). Trajectory of the body COG a
 initiation and termination of gait. *Gait & Posture* 1(1), 9-22); the defaults of the
 trajectory optimization's walk (:data:`INITIATION_S`, :data:`TERMINATION_S`) are model choices
 in that range.
+
+Speeding up (``start_step_fractions`` of :func:`plan_footsteps`; none unless asked for): people
+reach their steady walking speed within two or three steps from standing (Mann, R. A., Hagy,
+J. L., White, V. & Liddell, D. (1979). The initiation of gait. *J Bone Joint Surg Am* 61(2),
+232-239; Miller, C. A. & Verstraete, M. C. (1996). Determination of the step duration of gait
+initiation using a mechanical energy analysis. *J Biomech* 29(9), 1195-1199). A walk long
+enough for that takes its first steps at these fractions of the step length, at the same
+step period, and the steady step length after them; a shorter walk (a single step) is
+planned as without them. The trajectory optimization's walk uses
+:data:`START_STEP_FRACTIONS`, a model choice.
 """
 
 from __future__ import annotations
@@ -71,6 +81,9 @@ FEET = ("r", "l")  # the order of the columns of feet_in_contact
 #: dynamically balanced (the trajectory optimization's); see the module doc (Jian et al. 1993).
 INITIATION_S = 0.5
 TERMINATION_S = 0.5
+#: Lengths of the first steps of a long enough walk that is dynamically balanced, as fractions
+#: of the step length (model choice: steady speed by the third step; see the module doc).
+START_STEP_FRACTIONS = (0.6, 0.85)
 
 
 @dataclass(frozen=True)
@@ -187,7 +200,7 @@ def gait_parameters(speed_m_per_s: float, stature_m: float,
 def plan_footsteps(distance_m: float, stature_m: float, speed_m_per_s: float = DEFAULT_SPEED_M_PER_S,
                    start_time_s: float = 0.0, *, half_step_width_m: float, lead_foot: str = "r",
                    double_support_fraction: float = DOUBLE_SUPPORT_FRACTION, initiation_s: float = 0.0,
-                   termination_s: float = 0.0) -> FootstepPlan:
+                   termination_s: float = 0.0, start_step_fractions: tuple[float, ...] = ()) -> FootstepPlan:
     """Footprints and their timing for walking ``distance_m`` straight ahead (W's +x).
 
     The feet start side by side at y = +-``half_step_width_m`` (pass the model's foot
@@ -197,7 +210,8 @@ def plan_footsteps(distance_m: float, stature_m: float, speed_m_per_s: float = D
     remainder equally), and a closing step brings the other foot beside it. Heel strikes
     follow one another every step period from ``start_time_s`` (s) plus ``initiation_s``,
     and the walk ends ``termination_s`` after the last double support (both s, 0 to 5); see
-    the module docstring for the timing.
+    the module docstring for the timing. ``start_step_fractions`` (each in (0, 1]) shorten
+    the first steps of a walk of at least one steady step after them (module doc).
     """
     d = check_range("distance_m", distance_m, *DISTANCE_RANGE_M, "m")
     w = check_range("half_step_width_m", half_step_width_m, *HALF_STEP_WIDTH_RANGE_M, "m")
@@ -205,16 +219,25 @@ def plan_footsteps(distance_m: float, stature_m: float, speed_m_per_s: float = D
     _check_foot("lead_foot", lead_foot)
     t_init = check_range("initiation_s", initiation_s, 0.0, 5.0, "s")
     t_term = check_range("termination_s", termination_s, 0.0, 5.0, "s")
+    fractions = tuple(check_range(f"start_step_fractions[{i}]", f, 1e-3, 1.0, "") for i, f in
+                      enumerate(start_step_fractions))
     gait = gait_parameters(speed_m_per_s, stature_m, double_support_fraction)
     L, T, t_ds = gait.step_length_m, gait.step_period_s, gait.double_support_duration_s
-    # A small tolerance so that a distance of exactly k step lengths takes k steps, not k + 1.
-    n = max(1, math.ceil(d / L - 1e-9))
-    x_steps = [min(k * L, d) for k in range(1, n + 1)] + [d]  # n steps, then the closing step
-    rest = d - (n - 1) * L
-    if n >= 2 and rest < MIN_LAST_STEP_FRACTION * L:
+    lengths = [f * L for f in fractions]
+    if sum(lengths) + L > d:  # too short a walk to speed up over them
+        lengths = []
+    # The steps after the first ones at the step length; a small tolerance so that a distance
+    # of exactly k step lengths takes k steps, not k + 1.
+    left = d - sum(lengths)
+    m = max(1, math.ceil(left / L - 1e-9))
+    lengths += [L] * (m - 1) + [left - (m - 1) * L]
+    n = len(lengths)
+    if n >= 2 and lengths[-1] < MIN_LAST_STEP_FRACTION * L:
         # A remainder shorter than half a step is shared by the last two steps (a 4 cm step
-        # is a shuffle, not a step): each (L + rest) / 2.
-        x_steps[n - 2] = (n - 2) * L + 0.5 * (L + rest)
+        # is a shuffle, not a step).
+        lengths[-2:] = [0.5 * (lengths[-2] + lengths[-1])] * 2
+    x_steps = list(np.cumsum(lengths)) + [d]  # n steps, then the closing step
+    x_steps[n - 1] = d
     other = FEET[1 - FEET.index(lead_foot)]
     feet = [lead_foot if k % 2 == 0 else other for k in range(n + 1)]
     y_of = {"r": -w, "l": w}

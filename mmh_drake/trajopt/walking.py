@@ -15,11 +15,12 @@ phases, each at rest at both ends; each is solved so that the floor can produce 
    joint rates and toward the one the lift ends with). The walk starts with
    :data:`~mmh_drake.planning.gait.INITIATION_S` more standing before the first toe off and ends
    with :data:`~mmh_drake.planning.gait.TERMINATION_S` more after the last heel strike: a
-   balanced start has to shift the weight over the stance foot first. The inverse dynamics of
-   that motion gives the centre of pressure the whole body needs; its difference from the
-   point-mass model's corrects the CoM program, which is solved again, up to
-   :data:`MAX_CORRECTIONS` times, until the needed CoP is at least :data:`WALK_COP_MARGIN_M`
-   inside the feet at every walk frame. The program keeps the CoP on the feet first at the
+   balanced start has to shift the weight over the stance foot first; a walk long enough
+   speeds up over its first steps (:data:`~mmh_drake.planning.gait.START_STEP_FRACTIONS`).
+   The inverse dynamics of that motion gives the centre of pressure the whole body needs;
+   its difference from the point-mass model's corrects the CoM program, which is solved
+   again, up to :data:`MAX_CORRECTIONS` times, until the needed CoP is at least
+   :data:`WALK_COP_MARGIN_M` inside the feet at every walk frame. The program keeps the CoP on the feet first at the
    frames, with the kinetics' smoothed accelerations (:attr:`WalkComModel.FRAMES`), and if
    that falls short again on its own 10 ms grid (:attr:`WalkComModel.GRID`); the better walk
    is kept. The walk fails if at best it is outside the feet. The lift ends with the pelvis
@@ -59,7 +60,7 @@ from ..motion.columns import unwrap_pelvis_angles
 from ..motion.motion import LoadPath, Motion, MotionSource
 from ..planning.box_geometry import handle_positions_W
 from ..planning.carry_path import WalkingTaskPlan, plan_walking_task
-from ..planning.gait import INITIATION_S, TERMINATION_S
+from ..planning.gait import INITIATION_S, START_STEP_FRACTIONS, TERMINATION_S
 from ..planning.walk_path import WalkPath, plan_walk
 from ..scene.builder import SceneDescription, build_scene
 from ..simulation.walking import SampledBoxPath, WalkingSolution, hold_feet_on_walk, standing_foot_points
@@ -249,11 +250,11 @@ def solve_walking_trajopt(task: Task, options: TrajoptOptions = TrajoptOptions()
     g = description.body.geometry or body_geometry(task.subject, task.table)
     standing = standing_foot_points(scene)
     half_width = abs(float(standing["r"]["heel"][1]))
-    plan = plan_walking_task(task, frames, g, half_step_width_m=half_width, initiation_s=INITIATION_S,
-                             termination_s=TERMINATION_S)
+    gait = {"half_step_width_m": half_width, "initiation_s": INITIATION_S, "termination_s": TERMINATION_S,
+            "start_step_fractions": START_STEP_FRACTIONS}
+    plan = plan_walking_task(task, frames, g, **gait)
     if frames is None and plan.duration_s * MIN_FRAME_RATE_HZ > len(plan.time_s):
-        plan = plan_walking_task(task, math.ceil(plan.duration_s * MIN_FRAME_RATE_HZ), g, half_step_width_m=half_width,
-                                 initiation_s=INITIATION_S, termination_s=TERMINATION_S)
+        plan = plan_walking_task(task, math.ceil(plan.duration_s * MIN_FRAME_RATE_HZ), g, **gait)
     t = plan.time_s
     # The lift ends in a posture fit to walk (HOLD_PELVIS_PITCH_MAX_RAD).
     lift_options = replace(options, end_pelvis_pitch_max_rad=HOLD_PELVIS_PITCH_MAX_RAD)

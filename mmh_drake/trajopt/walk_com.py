@@ -184,8 +184,6 @@ def plan_com_path(walk: WalkPath, com_height_m, p_WCom_start_xy, p_WCom_end_xy, 
 
     prog = MathematicalProgram()
     c = prog.NewContinuousVariables(n, 2, "c")
-    s = prog.NewContinuousVariables(n, "s")
-    prog.AddBoundingBoxConstraint(0.0, np.inf, s)
     for k in (0, 1):
         prog.AddBoundingBoxConstraint(c0, c0, c[k])
     for k in (n - 2, n - 1):
@@ -193,31 +191,30 @@ def plan_com_path(walk: WalkPath, com_height_m, p_WCom_start_xy, p_WCom_end_xy, 
     # p_k = c_k - h_k (c_k+1 - 2 c_k + c_k-1) / dt^2, h_k = z_k / (g + z''_k): linear in c.
     h = z / (GRAVITY_MPS2 + zdd)
     regions = [support_region(walk, tk) for tk in t]
-    frame_rows = None
-    if frames is not None:
-        frame_rows = _frame_cop_rows(frames, t, com_height_m)
-        M, m0 = frame_rows
+    if frames is None:
+        s = prog.NewContinuousVariables(n, "s")
+        for k in range(1, n - 1):
+            A, b = polygon_halfplanes(regions[k])
+            a = h[k] / dt ** 2
+            # Rows A (c_k (1 + 2a) - a c_k-1 - a c_k+1) - s_k <= b - margin - A e_k, per axis pair.
+            coeffs = np.hstack([-a * A, (1.0 + 2.0 * a) * A, -a * A, -np.ones((len(b), 1))])
+            variables = np.concatenate([c[k - 1], c[k], c[k + 1], [s[k]]])
+            prog.AddLinearConstraint(coeffs, np.full(len(b), -np.inf), b - margin_m - extra[k] - A @ e[k], variables)
+    else:
+        # The rows at the frames, where the motion is judged: p_j = M_j c + m0_j, per axis.
+        M, m0 = _frame_cop_rows(frames, t, com_height_m)
         walk_t = frames.time_s[frames.walk_frames]
-        sf = prog.NewContinuousVariables(len(walk_t), "s_frame")
-        prog.AddBoundingBoxConstraint(0.0, np.inf, sf)
-        prog.AddLinearCost(W_SLACK * np.ones(len(walk_t)), sf)
+        s = prog.NewContinuousVariables(len(walk_t), "s")
         for j, tj in enumerate(walk_t):
             A, b = polygon_halfplanes(support_region(walk, tj))
             ej = np.zeros(2) if correction_xy is None else np.asarray(correction_xy(tj), float)
             xj = 0.0 if extra_margin_m is None else float(np.ravel(extra_margin_m(tj))[0])
-            keep = np.flatnonzero(np.abs(M[j]) > 1e-9 * np.abs(M[j]).max())
+            keep = np.flatnonzero(np.abs(M[j]) > 1e-9 * np.abs(M[j]).max())  # the smoothing's reach
             coeffs = np.hstack([A[:, :1] * M[j, keep], A[:, 1:] * M[j, keep], -np.ones((len(b), 1))])
-            variables = np.concatenate([c[keep, 0], c[keep, 1], [sf[j]]])
+            variables = np.concatenate([c[keep, 0], c[keep, 1], [s[j]]])
             prog.AddLinearConstraint(coeffs, np.full(len(b), -np.inf), b - margin_m - xj - A @ (ej + m0[j]), variables)
-    for k in range(1, n - 1):
-        if frame_rows is not None:
-            break  # the rows are at the frames, where the motion is judged
-        A, b = polygon_halfplanes(regions[k])
-        a = h[k] / dt ** 2
-        # Rows A (c_k (1 + 2a) - a c_k-1 - a c_k+1) - s_k <= b - margin - A e_k, per axis pair.
-        coeffs = np.hstack([-a * A, (1.0 + 2.0 * a) * A, -a * A, -np.ones((len(b), 1))])
-        variables = np.concatenate([c[k - 1], c[k], c[k + 1], [s[k]]])
-        prog.AddLinearConstraint(coeffs, np.full(len(b), -np.inf), b - margin_m - extra[k] - A @ e[k], variables)
+    prog.AddBoundingBoxConstraint(0.0, np.inf, s)
+    prog.AddLinearCost(W_SLACK * np.ones(len(s)), s)
     w = 1.0 / n  # time means
     for k in range(n):
         prog.AddQuadraticErrorCost(w * np.eye(2), ref[k], c[k])
@@ -226,7 +223,6 @@ def plan_com_path(walk: WalkPath, com_height_m, p_WCom_start_xy, p_WCom_end_xy, 
     Q = w * (W_ACCELERATION * D2.T @ D2 + W_JERK * D3.T @ D3)
     for axis in range(2):
         prog.AddQuadraticCost(2.0 * Q, np.zeros(n), c[:, axis], is_convex=True)
-    prog.AddLinearCost(W_SLACK * np.ones(n), s)
     result = Solve(prog)
     if not result.is_success():
         raise SolverError(f"walk CoM program: {result.get_solver_id().name()} returned "
@@ -236,11 +232,10 @@ def plan_com_path(walk: WalkPath, com_height_m, p_WCom_start_xy, p_WCom_end_xy, 
     acc[1:-1] = (cs[2:] - 2.0 * cs[1:-1] + cs[:-2]) / dt ** 2
     zmp = cs - h[:, None] * acc + e
     margin = np.array([polygon_margin(r, p) for r, p in zip(regions, zmp)])
-    if frame_rows is None:
-        return ComPath(t, cs, acc, z, zmp, margin, float(np.max(result.GetSolution(s))))
-    M, m0 = frame_rows
-    return ComPath(t, cs, acc, z, zmp, margin, float(np.max(result.GetSolution(sf))),
-                   frames.time_s[frames.walk_frames], M @ cs + m0)
+    shortfall = float(np.max(result.GetSolution(s)))
+    if frames is None:
+        return ComPath(t, cs, acc, z, zmp, margin, shortfall)
+    return ComPath(t, cs, acc, z, zmp, margin, shortfall, walk_t, M @ cs + m0)
 
 
 def _frame_cop_rows(frames: FrameSampling, t_grid: np.ndarray, com_height_m) -> tuple[np.ndarray, np.ndarray]:

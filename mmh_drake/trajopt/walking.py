@@ -20,10 +20,10 @@ phases, each at rest at both ends; each is solved so that the floor can produce 
    The inverse dynamics of that motion gives the centre of pressure the whole body needs;
    its difference from the point-mass model's corrects the CoM program, which is solved
    again, up to :data:`MAX_CORRECTIONS` times, until the needed CoP is at least
-   :data:`WALK_COP_MARGIN_M` inside the feet at every walk frame. The program keeps the CoP on the feet first at the
-   frames, with the kinetics' smoothed accelerations (:attr:`WalkComModel.FRAMES`), and if
-   that falls short again on its own 10 ms grid (:attr:`WalkComModel.GRID`); the better walk
-   is kept. The walk fails if at best it is outside the feet. The lift ends with the pelvis
+   :data:`WALK_COP_MARGIN_M` inside the feet at every walk frame. The program keeps the CoP
+   on the feet first at the frames, with the kinetics' smoothed accelerations
+   (:attr:`WalkComModel.FRAMES`), and if that falls short again on its own 10 ms grid
+   (:attr:`WalkComModel.GRID`); the better walk is kept. The walk fails if at best it is outside the feet. The lift ends with the pelvis
    near upright (:data:`HOLD_PELVIS_PITCH_MAX_RAD`), so the hips have the extension a step
    needs;
 3. **set-down** from the hold onto the platform: the trajectory optimization of

@@ -16,6 +16,7 @@ from mmh_drake.body.geometry import body_geometry
 from mmh_drake.body.joints import CSV_POSITION_COLUMNS
 from mmh_drake.dynamics.analyze import analyze_motion
 from mmh_drake.errors import InputError
+from mmh_drake.planning.carry_path import plan_walking_task
 from mmh_drake.planning.gait import plan_footsteps
 from mmh_drake.planning.walk_path import SOLE_POINTS, plan_walk
 from mmh_drake.tasks.loader import load_task
@@ -112,6 +113,27 @@ def test_com_program_frame_rows_hold_the_cop_the_kinetics_computes():
     np.testing.assert_allclose(path.frame_time_s, t_walk)
     margins = [polygon_margin(support_region(walk, tk), p + e) for tk, p in zip(t_walk, cop)]
     assert min(margins) > 0.02 - 1e-6, min(margins)
+
+
+@pytest.mark.parametrize("name", ["step_slow_20lb", "carry_slow_20lb"])
+def test_a_longer_walk_keeps_the_platform_and_the_timing(name):
+    """Walking further to reach the platform (a small subject's set-down): the footprints end
+    that much further, the set-down's box and platform in the final stance's frame are that
+    much closer, so in W they stay where the task has them, and the lift is the same phase."""
+    task = load_task(name)
+    a = plan_walking_task(task)
+    b = plan_walking_task(task, extra_distance_m=0.12)
+    assert b.footsteps.distance_m == pytest.approx(a.footsteps.distance_m + 0.12, abs=1e-12)
+    assert b.footsteps.footsteps[-1].x_m == pytest.approx(a.footsteps.distance_m + 0.12, abs=1e-12)
+    for plan in (a, b):
+        end_W = np.asarray(plan.set_down_task.end_box_position_m) + plan.walk_offset_m
+        np.testing.assert_allclose(end_W, task.end_box_position_m, atol=1e-12)
+        top_W = np.asarray(plan.set_down_task.workstation.platform.top_centre_m) + plan.walk_offset_m
+        np.testing.assert_allclose(top_W, task.workstation.platform.top_centre_m, atol=1e-12)
+    assert b.lift_task == a.lift_task and b.t_lift_s == a.t_lift_s
+    assert b.set_down_task.duration_s == a.set_down_task.duration_s
+    with pytest.raises(InputError, match="extra_distance_m"):
+        plan_walking_task(task, extra_distance_m=-0.1)
 
 
 def test_a_rolling_foot_stands_on_the_strip_at_its_pivot():

@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..body.geometry import BodyGeometry, body_geometry
-from ..errors import InputError
+from ..errors import InputError, check_range
 from ..tasks.schema import FRAMES_RANGE, Task, Workstation
 from .gait import FootstepPlan, plan_footsteps
 from .hand_path import BODY_FRONT_FRACTION, BoxPath, plan_box_path
@@ -103,13 +103,16 @@ class WalkingTaskPlan:
 
 def plan_walking_task(task: Task, frames: int | None = None, geometry: BodyGeometry | None = None,
                       half_step_width_m: float | None = None, initiation_s: float = 0.0,
-                      termination_s: float = 0.0, start_step_fractions: tuple[float, ...] = ()) -> WalkingTaskPlan:
+                      termination_s: float = 0.0, start_step_fractions: tuple[float, ...] = (),
+                      extra_distance_m: float = 0.0) -> WalkingTaskPlan:
     """Plan the lift, the footsteps and the set-down of a step or carry ``task`` at
     ``frames`` frames (default the task's, 100). ``half_step_width_m`` is the feet's
     lateral offset (default the hip joints', :attr:`BodyGeometry.hip_half_width_m`).
     ``initiation_s`` and ``termination_s`` lengthen the walk's first and last double support
     (s) and ``start_step_fractions`` shorten its first steps
-    (:func:`mmh_drake.planning.gait.plan_footsteps`).
+    (:func:`mmh_drake.planning.gait.plan_footsteps`). ``extra_distance_m`` (m, 0 to 1)
+    walks that much further than the task's distance, towards the platform (which stays
+    where the task has it), with the phases timed as for the task's distance.
     Raises SolverError if a handling path would hit the floor or the platform."""
     if task.walk is None:
         raise InputError("task", f"{task.name} is a {task.kind} task, not a step or carry", "kind step or carry")
@@ -119,11 +122,13 @@ def plan_walking_task(task: Task, frames: int | None = None, geometry: BodyGeome
         raise InputError("frames", f"{n!r} is not a frame count", f"an integer from {lo} to {hi}")
     g = geometry if geometry is not None else body_geometry(task.subject, task.table)
     walk = task.walk
-    offset = np.array([walk.distance_m, 0.0, 0.0])
+    extra = check_range("extra_distance_m", extra_distance_m, 0.0, 1.0, "m")
+    offset = np.array([walk.distance_m + extra, 0.0, 0.0])
     hold = carry_hold_m(task, g)
     start = np.asarray(task.start_box_position_m, float)
+    end_task = np.asarray(task.end_box_position_m, float) - [walk.distance_m, 0.0, 0.0]  # times as planned
+    travel_lift, travel_set = float(np.linalg.norm(hold - start)), float(np.linalg.norm(end_task - hold))
     end_local = np.asarray(task.end_box_position_m, float) - offset
-    travel_lift, travel_set = float(np.linalg.norm(hold - start)), float(np.linalg.norm(end_local - hold))
     t_lift = task.duration_s * travel_lift / (travel_lift + travel_set)
     t_set = task.duration_s - t_lift
     ws = task.workstation
@@ -138,7 +143,7 @@ def plan_walking_task(task: Task, frames: int | None = None, geometry: BodyGeome
     lift = plan_box_path(lift_task, 10, g)
     set_down = plan_box_path(set_task, 10, g)
     w = g.hip_half_width_m if half_step_width_m is None else half_step_width_m
-    steps = plan_footsteps(walk.distance_m, task.subject.stature_m, walk.speed_m_per_s, t_lift,
+    steps = plan_footsteps(float(offset[0]), task.subject.stature_m, walk.speed_m_per_s, t_lift,
                            half_step_width_m=w, lead_foot=walk.lead_foot, initiation_s=initiation_s,
                            termination_s=termination_s, start_step_fractions=start_step_fractions)
     t_walk_end = steps.end_time_s

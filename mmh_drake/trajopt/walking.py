@@ -23,12 +23,14 @@ phases, each at rest at both ends; each is solved so that the floor can produce 
    :data:`WALK_COP_MARGIN_M` inside the feet at every walk frame. The program keeps the CoP
    on the feet first at the frames, with the kinetics' smoothed accelerations
    (:attr:`WalkComModel.FRAMES`), and if that falls short again on its own 10 ms grid
-   (:attr:`WalkComModel.GRID`); the better walk is kept. The walk fails if at best it is outside the feet. The lift ends with the pelvis
-   near upright (:data:`HOLD_PELVIS_PITCH_MAX_RAD`), so the hips have the extension a step
-   needs;
+   (:attr:`WalkComModel.GRID`); the better walk is kept. The walk fails if at best it is
+   outside the feet. The lift ends with the pelvis near upright
+   (:data:`HOLD_PELVIS_PITCH_MAX_RAD`), so the hips have the extension a step needs;
 3. **set-down** from the hold onto the platform: the trajectory optimization of
    :attr:`WalkingTaskPlan.set_down_task`, starting from the posture the walk ends with (its
-   sagittal part: the optimization of a symmetric lift holds both sides alike).
+   sagittal part: the optimization of a symmetric lift holds both sides alike). Where its end
+   grip falls short of the platform, the walk and the set-down are solved once more with the
+   walk that much longer (:data:`MAX_REACH_STEP_M`).
 
 The result is checked as a whole by the project's inverse dynamics of the assembled motion with
 the contact schedule (:func:`mmh_drake.dynamics.analyze.analyze_motion`): every frame's needed
@@ -107,6 +109,14 @@ PELVIS_DROP_M = 0.02
 #: tilted 33 deg back and the hips at their 30 deg extension limit, which leaves a walk no hip
 #: extension: it then pitches the pelvis at every step. Model choice: 10 deg.
 HOLD_PELVIS_PITCH_MAX_RAD = math.radians(10.0)
+#: Where the set-down's end grip falls short of the platform by more than MIN_REACH_STEP_M
+#: and at most MAX_REACH_STEP_M (m, W x), the walk is solved once more with its last step
+#: that much longer, plus REACH_MARGIN_M: people walk until they can reach where the box goes
+#: (the task's walk distance is the default subject's; a 1.62 m subject's set-down grip ends
+#: 0.12-0.15 m short of the platform). The platform stays where the task has it. Model choices.
+MIN_REACH_STEP_M = 1e-3
+MAX_REACH_STEP_M = 0.3
+REACH_MARGIN_M = 0.02
 #: Samples (per second) at which each handling phase's spline is resampled before it is
 #: interpolated at the task's frames.
 PHASE_SAMPLES_PER_S = 100
@@ -189,6 +199,9 @@ class WalkingTrajoptResult:
     failure: str = ""
     #: Where the kept CoM program held the CoP (None: no walk was solved).
     com_model: WalkComModel | None = None
+    #: How much further than the task's distance the walk went so that the set-down could
+    #: reach the platform (m; :data:`MAX_REACH_STEP_M`).
+    walk_extra_m: float = 0.0
 
     @property
     def success(self) -> bool:
@@ -222,6 +235,7 @@ class WalkingTrajoptResult:
                 "trajopt_solver": self.solver.value, "knots": self.lift.knots_used, "solve_s": self.solve_s,
                 "walk_s": self.walk_s, "walk_com_corrections": self.corrections,
                 "walk_com_model": None if self.com_model is None else self.com_model.value,
+                "walk_extra_distance_m": self.walk_extra_m,
                 "walk_cop_margins_m": list(self.walk_cop_margins_m),
                 "walk_com_shortfall_m": None if self.com_path is None else self.com_path.shortfall_m,
                 "phase_join_jump_rad": self.phase_join_jump_rad,
@@ -263,92 +277,109 @@ def solve_walking_trajopt(task: Task, options: TrajoptOptions = TrajoptOptions()
     if not lift.success:
         return _failed(task, options, solver, lift, f"lift phase: {lift.describe_failure()}", t_start)
 
-    # The walk, from where the lift ends.
-    t0 = time.perf_counter()
-    lift_cols = _columns_at(lift.motion, t[plan.phase == "lift"])
-    q_hold = scene.columns.to_q(lift.motion.columns[-1])
-    i_pelvis = [scene.index[n] for n in PELVIS_TRANSLATION]
-    p_pelvis0 = q_hold[i_pelvis]
-    scene.plant.SetPositions(scene.plant_context, q_hold)
-    scene.set_box_pose(plan.hold_m, 0.0)
-    com0 = scene.plant.CalcCenterOfMassPositionInWorld(scene.plant_context)
-    legs = {"thigh_m": g.segments["thigh"].length_m, "shank_m": g.segments["shank"].length_m,
-            "hip_half_width_m": g.hip_half_width_m}
-    walk = plan_walk(plan.footsteps, standing, p_pelvis0, **legs)
-    offset = com0 - p_pelvis0
+    # The walk, from where the lift ends; and where the set-down cannot reach the platform from
+    # the walk's end, once more with the last step that much longer (WalkingTrajoptResult.walk_extra_m).
+    extra_m = 0.0
+    walk_s_before = 0.0
+    while True:
+        t = plan.time_s
+        t0 = time.perf_counter()
+        lift_cols = _columns_at(lift.motion, t[plan.phase == "lift"])
+        q_hold = scene.columns.to_q(lift.motion.columns[-1])
+        i_pelvis = [scene.index[n] for n in PELVIS_TRANSLATION]
+        p_pelvis0 = q_hold[i_pelvis]
+        scene.plant.SetPositions(scene.plant_context, q_hold)
+        scene.set_box_pose(plan.hold_m, 0.0)
+        com0 = scene.plant.CalcCenterOfMassPositionInWorld(scene.plant_context)
+        legs = {"thigh_m": g.segments["thigh"].length_m, "shank_m": g.segments["shank"].length_m,
+                "hip_half_width_m": g.hip_half_width_m}
+        walk = plan_walk(plan.footsteps, standing, p_pelvis0, **legs)
+        offset = com0 - p_pelvis0
 
-    def height(tk):
-        return walk.pelvis_position(tk)[0, 2] + offset[2]
+        def height(tk):
+            return walk.pelvis_position(tk)[0, 2] + offset[2]
 
-    def reference(tk):  # the gait plan's pelvis path carried to the CoM
-        return walk.pelvis_position(tk)[0, :2] + offset[:2]
+        def reference(tk):  # the gait plan's pelvis path carried to the CoM
+            return walk.pelvis_position(tk)[0, :2] + offset[:2]
 
-    walk_frames = np.flatnonzero(plan.phase == "walk")
-    t_walk = np.concatenate([t[walk_frames], [plan.t_walk_end_s]])  # and the walk's end, for the set-down
-    com_end = com0[:2] + [plan.footsteps.distance_m, 0.0]
-    t_lift = t[plan.phase == "lift"]
+        walk_frames = np.flatnonzero(plan.phase == "walk")
+        t_walk = np.concatenate([t[walk_frames], [plan.t_walk_end_s]])  # and the walk's end, for the set-down
+        com_end = com0[:2] + [plan.footsteps.distance_m, 0.0]
+        t_lift = t[plan.phase == "lift"]
 
-    def balance(sampling: FrameSampling | None) -> _Balanced:
-        """The corrections of the module doc with the CoM program's CoP rows at ``sampling``'s
-        frames (None: on its own grid): the best round, or the first failed frame's report."""
-        correction = extra = None
-        rounds = []
-        best = None
-        for it in range(MAX_CORRECTIONS + 1):
-            com_path = plan_com_path(walk, height, com0[:2], com_end, reference, correction, options.cop_margin_m,
-                                     None if extra is None else _interpolator(t_walk, extra[:, None]), frames=sampling)
-            q_walk, reports, p_box, contact = _follow(ik, walk, com_path, t_walk, q_hold, plan.hold_m, com0, p_pelvis0)
-            failed = [r for r in reports if not r.success]
-            if failed:
-                frame = f"walk frame at t = {t_walk[failed[0].index]:.2f} s: {failed[0].describe()}"
-                return _Balanced(best, tuple(rounds), frame)
-            cop, cop_margin = _walk_cop(description.body, task, t_lift, lift_cols, t_walk, q_walk, scene, lift, plan,
-                                        p_box, contact)
-            rounds.append(float(np.min(cop_margin)))
-            if best is None or rounds[-1] > best.margin_m:
-                best = _WalkRound(rounds[-1], it, com_path, q_walk, reports, p_box, contact)
-            if rounds[-1] >= WALK_COP_MARGIN_M:
-                break
-            model = com_path.point_mass_cop_at(t_walk) if sampling is None else com_path.frame_point_mass_cop_xy
-            # Where the floor would have to pull (no upward force), no CoP: no correction there.
-            correction = _interpolator(t_walk, np.nan_to_num(cop - model))
-            # Where the whole body's CoP still came too close to the edge, keep the model's further in.
-            short = np.clip(WALK_COP_MARGIN_M + MARGIN_STEP_M - cop_margin, 0.0, 5.0 * MARGIN_STEP_M)
-            extra = short if extra is None else extra + short
-        return _Balanced(best, tuple(rounds), "")
+        def balance(sampling: FrameSampling | None) -> _Balanced:
+            """The corrections of the module doc with the CoM program's CoP rows at ``sampling``'s
+            frames (None: on its own grid): the best round, or the first failed frame's report."""
+            correction = extra = None
+            rounds = []
+            best = None
+            for it in range(MAX_CORRECTIONS + 1):
+                extra_xy = None if extra is None else _interpolator(t_walk, extra[:, None])
+                com_path = plan_com_path(walk, height, com0[:2], com_end, reference, correction,
+                                         options.cop_margin_m, extra_xy, frames=sampling)
+                q_walk, reports, p_box, contact = _follow(ik, walk, com_path, t_walk, q_hold, plan.hold_m, com0,
+                                                          p_pelvis0)
+                failed = [r for r in reports if not r.success]
+                if failed:
+                    frame = f"walk frame at t = {t_walk[failed[0].index]:.2f} s: {failed[0].describe()}"
+                    return _Balanced(best, tuple(rounds), frame)
+                cop, cop_margin = _walk_cop(description.body, task, t_lift, lift_cols, t_walk, q_walk, scene, lift,
+                                            plan, p_box, contact)
+                rounds.append(float(np.min(cop_margin)))
+                if best is None or rounds[-1] > best.margin_m:
+                    best = _WalkRound(rounds[-1], it, com_path, q_walk, reports, p_box, contact)
+                if rounds[-1] >= WALK_COP_MARGIN_M:
+                    break
+                model = com_path.point_mass_cop_at(t_walk) if sampling is None else com_path.frame_point_mass_cop_xy
+                # Where the floor would have to pull (no upward force), no CoP: no correction there.
+                correction = _interpolator(t_walk, np.nan_to_num(cop - model))
+                # Where the whole body's CoP still came too close to the edge, keep the model's further in.
+                short = np.clip(WALK_COP_MARGIN_M + MARGIN_STEP_M - cop_margin, 0.0, 5.0 * MARGIN_STEP_M)
+                extra = short if extra is None else extra + short
+            return _Balanced(best, tuple(rounds), "")
 
-    # The CoP rows at the frames first; on the CoM program's own grid where that falls short.
-    tried = [(WalkComModel.FRAMES, balance(_frame_sampling(scene, t_lift, lift_cols, _load_at(lift.motion, t_lift),
-                                                           t_walk, com_end, height(t_walk[-1]))))]
-    if tried[0][1].margin_m < WALK_COP_MARGIN_M:
-        tried.append((WalkComModel.GRID, balance(None)))
-    walk_s = time.perf_counter() - t0
-    margins = tuple(m for _, b in tried for m in b.rounds)
-    com_model, balanced = max(tried, key=lambda mb: mb[1].margin_m)
-    if balanced.best is None:
-        return _failed(task, options, solver, lift, balanced.failure, t_start, walk_s=walk_s, margins=margins)
-    margin, used, com_path, q_walk, reports, p_box, contact = balanced.best
-    if margin < 0.0:
-        how = f"is {-margin:.3f} m outside the feet" if np.isfinite(margin) else "is nowhere: the floor would have to pull"
-        stopped = "".join(f"; the {m.value} model's corrections stopped at a {b.failure}"
-                          for m, b in tried if b.failure)
-        return _failed(task, options, solver, lift, f"walk: the needed centre of pressure {how} at best, after "
-                       f"{len(margins)} solve(s) of the CoM path with {' and '.join(m.value for m, _ in tried)} "
-                       f"CoP rows{stopped}", t_start, walk_s=walk_s, margins=margins, com_path=com_path)
+        # The CoP rows at the frames first; on the CoM program's own grid where that falls short.
+        tried = [(WalkComModel.FRAMES, balance(_frame_sampling(scene, t_lift, lift_cols, _load_at(lift.motion, t_lift),
+                                                               t_walk, com_end, height(t_walk[-1]))))]
+        if tried[0][1].margin_m < WALK_COP_MARGIN_M:
+            tried.append((WalkComModel.GRID, balance(None)))
+        walk_s = time.perf_counter() - t0
+        margins = tuple(m for _, b in tried for m in b.rounds)
+        com_model, balanced = max(tried, key=lambda mb: mb[1].margin_m)
+        if balanced.best is None:
+            return _failed(task, options, solver, lift, balanced.failure + _longer(extra_m), t_start, walk_s=walk_s,
+                           margins=margins)
+        margin, used, com_path, q_walk, reports, p_box, contact = balanced.best
+        if margin < 0.0:
+            how = (f"is {-margin:.3f} m outside the feet" if np.isfinite(margin)
+                   else "is nowhere: the floor would have to pull")
+            stopped = "".join(f"; the {m.value} model's corrections stopped at a {b.failure}"
+                              for m, b in tried if b.failure)
+            return _failed(task, options, solver, lift, f"walk: the needed centre of pressure {how} at best, after "
+                           f"{len(margins)} solve(s) of the CoM path with {' and '.join(m.value for m, _ in tried)} "
+                           f"CoP rows{stopped}{_longer(extra_m)}", t_start, walk_s=walk_s, margins=margins,
+                           com_path=com_path)
 
-    # The set-down, from the posture the walk ends with (in the final stance's frame).
-    q_end = q_walk[-1]
-    end_cols = scene.columns.to_columns(q_end)
-    shift = np.zeros(len(CSV_POSITION_COLUMNS))
-    shift[CSV_POSITION_COLUMNS.index("pelvis_x")] = plan.footsteps.distance_m
-    # In the final stance's frame: the per-frame IK warm start of the set-down starts there.
-    posture = dict(zip(CSV_POSITION_COLUMNS, end_cols - shift))
-    set_down = solve_trajopt(plan.set_down_task, options, solver, frames=_phase_frames(plan.duration_s -
-                                                                                       plan.t_walk_end_s),
-                             body=description.body, initial_posture=posture)
-    if not set_down.success:
-        return _failed(task, options, solver, lift, f"set-down phase: {set_down.describe_failure()}", t_start,
-                       walk_s=walk_s)
+        # The set-down, from the posture the walk ends with (in the final stance's frame).
+        q_end = q_walk[-1]
+        end_cols = scene.columns.to_columns(q_end)
+        shift = np.zeros(len(CSV_POSITION_COLUMNS))
+        shift[CSV_POSITION_COLUMNS.index("pelvis_x")] = plan.footsteps.distance_m
+        # In the final stance's frame: the per-frame IK warm start of the set-down starts there.
+        posture = dict(zip(CSV_POSITION_COLUMNS, end_cols - shift))
+        set_down = solve_trajopt(plan.set_down_task, options, solver, frames=_phase_frames(plan.duration_s -
+                                                                                           plan.t_walk_end_s),
+                                 body=description.body, initial_posture=posture)
+        if set_down.success:
+            break
+        short = _reach_shortfall_m(plan, set_down)
+        if extra_m > 0.0 or not MIN_REACH_STEP_M < short <= MAX_REACH_STEP_M:
+            return _failed(task, options, solver, lift, f"set-down phase: {set_down.describe_failure()}"
+                           f"{_longer(extra_m)}", t_start, walk_s=walk_s_before + walk_s)
+        extra_m = short + REACH_MARGIN_M
+        walk_s_before += walk_s
+        plan = plan_walking_task(task, len(plan.time_s), g, **gait, extra_distance_m=extra_m)
+    walk_s += walk_s_before
     set_times = t[plan.phase == "set_down"] - plan.t_walk_end_s
     set_cols = _columns_at(set_down.motion, set_times) + shift
     first_set = set_down.motion.columns[0] + shift
@@ -376,7 +407,18 @@ def solve_walking_trajopt(task: Task, options: TrajoptOptions = TrajoptOptions()
     _, v_columns, _ = smooth_derivatives(t, unwrap_pelvis_angles(motion.columns))
     return WalkingTrajoptResult(task, options, solver, lift, set_down, walking, com_path, used, margins, motion,
                                 kin, v_columns, float(np.nanmin(cop_all)), peak, jump, float(np.degrees(torsion)),
-                                walk_s, time.perf_counter() - t_start, com_model=com_model)
+                                walk_s, time.perf_counter() - t_start, com_model=com_model, walk_extra_m=extra_m)
+
+
+def _longer(extra_m: float) -> str:
+    """What a walk failure adds when the walk was the longer one (:data:`MAX_REACH_STEP_M`)."""
+    return f" (walking {extra_m:.3f} m further, for the set-down to reach the platform)" if extra_m else ""
+
+
+def _reach_shortfall_m(plan: WalkingTaskPlan, set_down: TrajoptResult) -> float:
+    """How far (m, W x, positive: short) the set-down's last box centre is from where the
+    task puts the box, in the final stance's frame."""
+    return float(plan.set_down_task.end_box_position_m[0] - set_down.motion.load.p_WLoad[-1, 0])
 
 
 def _phase_frames(duration_s: float) -> int:

@@ -279,22 +279,21 @@ def solve_walking_trajopt(task: Task, options: TrajoptOptions = TrajoptOptions()
 
     # The walk, from where the lift ends; and where the set-down cannot reach the platform from
     # the walk's end, once more with the last step that much longer (WalkingTrajoptResult.walk_extra_m).
+    q_hold = scene.columns.to_q(lift.motion.columns[-1])
+    p_pelvis0 = q_hold[[scene.index[n] for n in PELVIS_TRANSLATION]]
+    scene.plant.SetPositions(scene.plant_context, q_hold)
+    scene.set_box_pose(plan.hold_m, 0.0)  # the hold is the subject's, whatever the walk's length
+    com0 = scene.plant.CalcCenterOfMassPositionInWorld(scene.plant_context)
+    offset = com0 - p_pelvis0
+    legs = {"thigh_m": g.segments["thigh"].length_m, "shank_m": g.segments["shank"].length_m,
+            "hip_half_width_m": g.hip_half_width_m}
     extra_m = 0.0
     walk_s_before = 0.0
     while True:
         t = plan.time_s
         t0 = time.perf_counter()
         lift_cols = _columns_at(lift.motion, t[plan.phase == "lift"])
-        q_hold = scene.columns.to_q(lift.motion.columns[-1])
-        i_pelvis = [scene.index[n] for n in PELVIS_TRANSLATION]
-        p_pelvis0 = q_hold[i_pelvis]
-        scene.plant.SetPositions(scene.plant_context, q_hold)
-        scene.set_box_pose(plan.hold_m, 0.0)
-        com0 = scene.plant.CalcCenterOfMassPositionInWorld(scene.plant_context)
-        legs = {"thigh_m": g.segments["thigh"].length_m, "shank_m": g.segments["shank"].length_m,
-                "hip_half_width_m": g.hip_half_width_m}
         walk = plan_walk(plan.footsteps, standing, p_pelvis0, **legs)
-        offset = com0 - p_pelvis0
 
         def height(tk):
             return walk.pelvis_position(tk)[0, 2] + offset[2]

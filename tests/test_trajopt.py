@@ -9,6 +9,7 @@ import pytest
 
 from mmh_drake.body.joints import CSV_POSITION_COLUMNS, JOINT_NAMES
 from mmh_drake.dynamics.inverse_dynamics import KineticsModel
+from mmh_drake.ik.frame_ik import CLEARANCE_TOL_M
 from mmh_drake.tasks.loader import load_task
 from mmh_drake.trajopt.dynamics import TORQUE_JOINTS
 from mmh_drake.trajopt.parametrization import COORDINATE_NAMES, RestSplineBasis, SagittalCoordinates
@@ -351,6 +352,15 @@ def test_an_initial_posture_fixes_the_first_knot_instead_of_the_start_grip(task)
     assert b.lower_bound()[knee] == b.upper_bound()[knee] == pytest.approx(1.1)  # both sides' mean
     assert not any(n.startswith("grip_r") for n in p.rows[0].names)
     assert [n for n in p.rows[-1].names if n.startswith("grip_r")] == ["grip_r:x", "grip_r:z"]
+    # The fixed first knot cannot move: its clearance rows ask what the per-frame IK accepts of
+    # a posture (CLEARANCE_TOL_M below the task clearance), the others keep the margin.
+    free = SagittalLiftProblem(task, TrajoptOptions(knots=6, control_points=8))
+    c, m, tol = task.clearance_m, p.options.clearance_margin_m, CLEARANCE_TOL_M
+    for k, expect in ((0, c - tol), (1, c + m)):
+        rows = dict(zip(p.rows[k].names, p.rows[k].lower))
+        assert rows["clearance:box-trunk"] == pytest.approx(expect)
+        assert rows["clearance:box-thigh_r"] == pytest.approx(expect)
+    assert dict(zip(free.rows[0].names, free.rows[0].lower))["clearance:box-trunk"] == pytest.approx(c + m)
 
 
 # --- the stance as a decision variable ------------------------------------------------

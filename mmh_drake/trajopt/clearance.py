@@ -26,6 +26,7 @@ from pydrake.math import RotationMatrix
 from pydrake.multibody.tree import JacobianWrtVariable
 
 from ..body.joints import SIDES
+from ..ik.frame_ik import CLEARANCE_TOL_M
 from ..scene.builder import Scene
 
 #: Bodies whose collision geometry must clear the box (right side by symmetry).
@@ -34,6 +35,31 @@ CLEARANCE_BODIES = ("pelvis", "trunk", "thigh_r", "shank_r")
 PLATFORM_BODIES = ("pelvis", "trunk", "upper_arm_r", "forearm_r", "thigh_r", "shank_r")
 #: Bodies that must not penetrate the box or the platforms when the stance is free.
 FOOT_BODIES = ("foot_r",)
+
+
+def clearance_lower_bounds(kinds, clearance_m: float, margin_m: float, *, last: bool, given: bool) -> np.ndarray:
+    """Lower bounds (m) of the clearance rows of pairs of ``kinds`` at one knot: box-body >=
+    ``clearance_m`` + ``margin_m``; body-platform >= ``clearance_m``; box-platform >= 0 except at
+    the ``last`` knot (the box is set down on it); box-foot and foot-platform >= 0.
+
+    ``given``: the knot's posture is fixed by a given posture (``initial_posture``), so the
+    program cannot move it; its rows then ask what the per-frame IK accepts of a posture
+    (its tolerance ``CLEARANCE_TOL_M`` below each bound), not the margin the other knots keep
+    for the motion between them. A set-down starts from the walk's last frame, which the IK
+    accepts with the box within that tolerance of the clearance: with the margin asked there,
+    no motion could be feasible."""
+    slack = CLEARANCE_TOL_M if given else 0.0
+    out = []
+    for kind in kinds:
+        if kind == "box-body":
+            out.append(clearance_m + (-slack if given else margin_m))
+        elif kind == "box-platform":
+            out.append(-np.inf if last else -slack)
+        elif kind in ("box-foot", "foot-platform"):
+            out.append(-slack)
+        else:  # body-platform
+            out.append(clearance_m - slack)
+    return np.array(out)
 
 
 def _box_and_platform_pairs(sc: Scene, box_bodies, platform_bodies) -> tuple[list, list, list]:
@@ -145,18 +171,9 @@ class BoxPoseClearance:
         self.pairs, self.pair_names, self.kind = pairs, names, tuple(kinds)
         self.nq = plant.num_positions()
 
-    def lower_bounds(self, clearance_m: float, margin_m: float, last: bool) -> np.ndarray:
-        """Row bounds: box-body >= clearance + margin; box-platform >= 0 except at the last
-        knot (the box is set down on it); body-platform >= clearance (m)."""
-        out = []
-        for kind in self.kind:
-            if kind == "box-body":
-                out.append(clearance_m + margin_m)
-            elif kind == "box-platform":
-                out.append(-np.inf if last else 0.0)
-            else:
-                out.append(clearance_m)
-        return np.array(out)
+    def lower_bounds(self, clearance_m: float, margin_m: float, last: bool, given: bool = False) -> np.ndarray:
+        """Row bounds (m) of :func:`clearance_lower_bounds`."""
+        return clearance_lower_bounds(self.kind, clearance_m, margin_m, last=last, given=given)
 
     def evaluate(self, q, box) -> tuple[np.ndarray, np.ndarray]:
         """(d (k,), dd/d(q, box) (k, nq + 4)) at worker positions q and box pose (x, y, z, yaw)."""

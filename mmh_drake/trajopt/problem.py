@@ -21,7 +21,9 @@ per coordinate: the sparsity SNOPT and IPOPT see):
   signed distance from the pelvis, trunk, thigh and shank (>= task clearance +
   ``clearance_margin_m``) and from the platform (>= 0; not at the last knot, where the box
   is set down on it); the pelvis, trunk, arm, thigh and shank from the platform (>= task
-  clearance); with a free stance the right foot from the box and the platform (>= 0).
+  clearance); with a free stance the right foot from the box and the platform (>= 0). At a
+  first knot fixed by a given posture, which the program cannot move, each clearance bound
+  less the per-frame IK's tolerance instead (:func:`~mmh_drake.trajopt.clearance.clearance_lower_bounds`).
 * cost ``torque_<k>``: ``w_k sum_j n_j (tau_j / S_j(tau_j))^2`` with trapezoid weights
   w_k (summing to 1: the time mean), n_j = 2 for the paired joints (both sides), S_j the
   strength in the torque's direction. Weight 1 by definition: the other term is relative.
@@ -51,7 +53,7 @@ from ..ik.constraints import foot_targets
 from ..scene.builder import SceneDescription, build_scene
 from ..scene.support import polygon_halfplanes, support_polygon
 from ..tasks.schema import ShoulderLawForm, Task, Technique
-from .clearance import BoxClearance
+from .clearance import BoxClearance, clearance_lower_bounds
 from .dynamics import GROUND_ROWS, TORQUE_JOINTS, SagittalKnotDynamics
 from .parametrization import (COORDINATE_NAMES, LEG_CHAIN, SAGITTAL_COORDINATES, FootAnchoredPelvis,
                               GripWidthAbduction, RestSplineBasis, SagittalCoordinates)
@@ -242,18 +244,12 @@ class SagittalLiftProblem:
             target = self.grip_start if k == 0 and not last else self.grip_end
             lower += [target[0], target[2]]
             upper += [target[0], target[2]]
-        for name, kind in zip(self.clearance.pair_names, self.clearance.kind):
-            names.append(f"clearance:{name}")
-            if kind == "box-platform":  # touching allowed, not at the last knot (set down on it)
-                lower.append(-np.inf if last else 0.0)
-            elif kind == "box-body":
-                lower.append(self.task.clearance_m + self.options.clearance_margin_m)
-            elif kind in ("box-foot", "foot-platform"):
-                lower.append(0.0)
-            else:
-                lower.append(self.task.clearance_m)
-            upper.append(np.inf)
-        return RowBlock(tuple(names), np.array(lower), np.array(upper))
+        names += [f"clearance:{name}" for name in self.clearance.pair_names]
+        clear = clearance_lower_bounds(self.clearance.kind, self.task.clearance_m, self.options.clearance_margin_m,
+                                       last=last, given=k == 0 and self.initial_columns is not None)
+        lower = np.concatenate([lower, clear])
+        upper = np.concatenate([upper, np.full(len(clear), np.inf)])
+        return RowBlock(tuple(names), lower, upper)
 
     def state(self, k: int, z_local) -> np.ndarray:
         """Reduced state x = (r, rdot, rddot) (18,), with the stance offset last (19,) when

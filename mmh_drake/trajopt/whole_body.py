@@ -44,7 +44,8 @@ moved off its place between the points where it is fixed)
 * strength: ``tau[c]`` within ``strength_fraction`` of each joint's strength
   (:mod:`mmh_drake.body.strength`; a bounding box).
 * ``clearance_<c>``: box vs both thighs, shanks, the pelvis and trunk (>= clearance +
-  margin), box vs platform (>= 0, not at the last knot), body vs platform (>= clearance).
+  margin), box vs platform (>= 0, not at the last knot), body vs platform (>= clearance);
+  at a first point fixed by a given posture, each bound less the per-frame IK's tolerance.
 
 * kinematic rows: ``leg_l_<c>`` the closed leg's six angles within their joint ranges and
   its foot within reach (its ``reach_cosine`` at most cos of the least knee flexion,
@@ -191,7 +192,8 @@ class WholeBodyLiftProblem:
             dyn_vars = np.concatenate([q, qd, qdd, grf, tau])
             self.bindings[f"dynamics_{c}"] = prog.AddConstraint(self._dynamics_rows, np.zeros(nq), np.zeros(nq),
                                                                 dyn_vars, description=f"dynamics_{c}")
-            lower = self.clearance.lower_bounds(task.clearance_m, options.clearance_margin_m, last=c == last)
+            lower = self.clearance.lower_bounds(task.clearance_m, options.clearance_margin_m, last=c == last,
+                                                given=c == 0 and initial_columns is not None)
             self.bindings[f"clearance_{c}"] = prog.AddConstraint(self._clearance_rows, lower,
                                                                  np.full(len(lower), np.inf), q,
                                                                  description=f"clearance_{c}")

@@ -279,70 +279,13 @@ def solve_walking_trajopt(task: Task, options: TrajoptOptions = TrajoptOptions()
 
     # The walk, from where the lift ends; and where the set-down cannot reach the platform from
     # the walk's end, once more with the last step that much longer (WalkingTrajoptResult.walk_extra_m).
-    q_hold = scene.columns.to_q(lift.motion.columns[-1])
-    p_pelvis0 = q_hold[[scene.index[n] for n in PELVIS_TRANSLATION]]
-    scene.plant.SetPositions(scene.plant_context, q_hold)
-    scene.set_box_pose(plan.hold_m, 0.0)  # the hold is the subject's, whatever the walk's length
-    com0 = scene.plant.CalcCenterOfMassPositionInWorld(scene.plant_context)
-    offset = com0 - p_pelvis0
-    legs = {"thigh_m": g.segments["thigh"].length_m, "shank_m": g.segments["shank"].length_m,
-            "hip_half_width_m": g.hip_half_width_m}
+    hold = _hold_of(scene, g, lift, plan)
     extra_m = 0.0
     walk_s_before = 0.0
     while True:
         t = plan.time_s
-        t0 = time.perf_counter()
-        lift_cols = _columns_at(lift.motion, t[plan.phase == "lift"])
-        walk = plan_walk(plan.footsteps, standing, p_pelvis0, **legs)
-
-        def height(tk):
-            return walk.pelvis_position(tk)[0, 2] + offset[2]
-
-        def reference(tk):  # the gait plan's pelvis path carried to the CoM
-            return walk.pelvis_position(tk)[0, :2] + offset[:2]
-
-        walk_frames = np.flatnonzero(plan.phase == "walk")
-        t_walk = np.concatenate([t[walk_frames], [plan.t_walk_end_s]])  # and the walk's end, for the set-down
-        com_end = com0[:2] + [plan.footsteps.distance_m, 0.0]
-        t_lift = t[plan.phase == "lift"]
-
-        def balance(sampling: FrameSampling | None) -> _Balanced:
-            """The corrections of the module doc with the CoM program's CoP rows at ``sampling``'s
-            frames (None: on its own grid): the best round, or the first failed frame's report."""
-            correction = extra = None
-            rounds = []
-            best = None
-            for it in range(MAX_CORRECTIONS + 1):
-                extra_xy = None if extra is None else _interpolator(t_walk, extra[:, None])
-                com_path = plan_com_path(walk, height, com0[:2], com_end, reference, correction,
-                                         options.cop_margin_m, extra_xy, frames=sampling)
-                q_walk, reports, p_box, contact = _follow(ik, walk, com_path, t_walk, q_hold, plan.hold_m, com0,
-                                                          p_pelvis0)
-                failed = [r for r in reports if not r.success]
-                if failed:
-                    frame = f"walk frame at t = {t_walk[failed[0].index]:.2f} s: {failed[0].describe()}"
-                    return _Balanced(best, tuple(rounds), frame)
-                cop, cop_margin = _walk_cop(description.body, task, t_lift, lift_cols, t_walk, q_walk, scene, lift,
-                                            plan, p_box, contact)
-                rounds.append(float(np.min(cop_margin)))
-                if best is None or rounds[-1] > best.margin_m:
-                    best = _WalkRound(rounds[-1], it, com_path, q_walk, reports, p_box, contact)
-                if rounds[-1] >= WALK_COP_MARGIN_M:
-                    break
-                model = com_path.point_mass_cop_at(t_walk) if sampling is None else com_path.frame_point_mass_cop_xy
-                # Where the floor would have to pull (no upward force), no CoP: no correction there.
-                correction = _interpolator(t_walk, np.nan_to_num(cop - model))
-                # Where the whole body's CoP still came too close to the edge, keep the model's further in.
-                short = np.clip(WALK_COP_MARGIN_M + MARGIN_STEP_M - cop_margin, 0.0, 5.0 * MARGIN_STEP_M)
-                extra = short if extra is None else extra + short
-            return _Balanced(best, tuple(rounds), "")
-
-        # The CoP rows at the frames first; on the CoM program's own grid where that falls short.
-        tried = [(WalkComModel.FRAMES, balance(_frame_sampling(scene, t_lift, lift_cols, _load_at(lift.motion, t_lift),
-                                                               t_walk, com_end, height(t_walk[-1]))))]
-        if tried[0][1].margin_m < WALK_COP_MARGIN_M:
-            tried.append((WalkComModel.GRID, balance(None)))
-        walk_s = time.perf_counter() - t0
+        solved = _solve_walk(ik, description.body, task, options, plan, lift, hold, standing)
+        walk, walk_frames, walk_s, tried = solved.walk, solved.frames, solved.seconds, solved.tried
         margins = tuple(m for _, b in tried for m in b.rounds)
         com_model, balanced = max(tried, key=lambda mb: mb[1].margin_m)
         if balanced.best is None:
@@ -379,6 +322,7 @@ def solve_walking_trajopt(task: Task, options: TrajoptOptions = TrajoptOptions()
         walk_s_before += walk_s
         plan = plan_walking_task(task, len(plan.time_s), g, **gait, extra_distance_m=extra_m)
     walk_s += walk_s_before
+    lift_cols = _columns_at(lift.motion, t[plan.phase == "lift"])
     set_times = t[plan.phase == "set_down"] - plan.t_walk_end_s
     set_cols = _columns_at(set_down.motion, set_times) + shift
     first_set = set_down.motion.columns[0] + shift
@@ -407,6 +351,101 @@ def solve_walking_trajopt(task: Task, options: TrajoptOptions = TrajoptOptions()
     return WalkingTrajoptResult(task, options, solver, lift, set_down, walking, com_path, used, margins, motion,
                                 kin, v_columns, float(np.nanmin(cop_all)), peak, jump, float(np.degrees(torsion)),
                                 walk_s, time.perf_counter() - t_start, com_model=com_model, walk_extra_m=extra_m)
+
+
+class _Hold(NamedTuple):
+    """Where the walk starts: the posture the lift ends with (q, plant order), its pelvis
+    origin and the CoM of body and box there (m, W), the CoM's offset from the pelvis (m)
+    and the leg lengths of :func:`~mmh_drake.planning.walk_path.plan_walk`. The same for
+    every walk of the task, whatever its length."""
+
+    q: np.ndarray
+    p_pelvis_m: np.ndarray
+    com_m: np.ndarray
+    offset_m: np.ndarray
+    legs: dict
+
+
+class _SolvedWalk(NamedTuple):
+    """The walk of one plan: its :class:`WalkPath`, the task frames that are walk frames, the
+    seconds its corrections took and, per CoM model tried, its corrections (:class:`_Balanced`)."""
+
+    walk: WalkPath
+    frames: np.ndarray
+    seconds: float
+    tried: list
+
+
+def _hold_of(scene, g, lift: TrajoptResult, plan: WalkingTaskPlan) -> _Hold:
+    """The :class:`_Hold` of the lift's last posture, the box at the plan's hold."""
+    q_hold = scene.columns.to_q(lift.motion.columns[-1])
+    p_pelvis0 = q_hold[[scene.index[n] for n in PELVIS_TRANSLATION]]
+    scene.plant.SetPositions(scene.plant_context, q_hold)
+    scene.set_box_pose(plan.hold_m, 0.0)  # the hold is the subject's, whatever the walk's length
+    com0 = scene.plant.CalcCenterOfMassPositionInWorld(scene.plant_context)
+    legs = {"thigh_m": g.segments["thigh"].length_m, "shank_m": g.segments["shank"].length_m,
+            "hip_half_width_m": g.hip_half_width_m}
+    return _Hold(q_hold, p_pelvis0, com0, com0 - p_pelvis0, legs)
+
+
+def _solve_walk(ik: FrameIK, body, task: Task, options: TrajoptOptions, plan: WalkingTaskPlan, lift: TrajoptResult,
+                hold: _Hold, standing) -> _SolvedWalk:
+    """The walk of ``plan`` from ``hold``, balanced by the corrections of the module doc: the CoP
+    rows of the CoM program at the frames first, on its own grid where that falls short."""
+    scene = ik.scene
+    t = plan.time_s
+    t0 = time.perf_counter()
+    lift_cols = _columns_at(lift.motion, t[plan.phase == "lift"])
+    walk = plan_walk(plan.footsteps, standing, hold.p_pelvis_m, **hold.legs)
+
+    def height(tk):
+        return walk.pelvis_position(tk)[0, 2] + hold.offset_m[2]
+
+    def reference(tk):  # the gait plan's pelvis path carried to the CoM
+        return walk.pelvis_position(tk)[0, :2] + hold.offset_m[:2]
+
+    walk_frames = np.flatnonzero(plan.phase == "walk")
+    t_walk = np.concatenate([t[walk_frames], [plan.t_walk_end_s]])  # and the walk's end, for the set-down
+    com_end = hold.com_m[:2] + [plan.footsteps.distance_m, 0.0]
+    t_lift = t[plan.phase == "lift"]
+
+    def balance(sampling: FrameSampling | None) -> _Balanced:
+        """The corrections with the CoM program's CoP rows at ``sampling``'s frames (None: on
+        its own grid): the best round, or the first failed frame's report."""
+        correction = extra = None
+        rounds = []
+        best = None
+        for it in range(MAX_CORRECTIONS + 1):
+            extra_xy = None if extra is None else _interpolator(t_walk, extra[:, None])
+            com_path = plan_com_path(walk, height, hold.com_m[:2], com_end, reference, correction,
+                                     options.cop_margin_m, extra_xy, frames=sampling)
+            q_walk, reports, p_box, contact = _follow(ik, walk, com_path, t_walk, hold.q, plan.hold_m, hold.com_m,
+                                                      hold.p_pelvis_m)
+            failed = [r for r in reports if not r.success]
+            if failed:
+                frame = f"walk frame at t = {t_walk[failed[0].index]:.2f} s: {failed[0].describe()}"
+                return _Balanced(best, tuple(rounds), frame)
+            cop, cop_margin = _walk_cop(body, task, t_lift, lift_cols, t_walk, q_walk, scene, lift, plan, p_box,
+                                        contact)
+            rounds.append(float(np.min(cop_margin)))
+            if best is None or rounds[-1] > best.margin_m:
+                best = _WalkRound(rounds[-1], it, com_path, q_walk, reports, p_box, contact)
+            if rounds[-1] >= WALK_COP_MARGIN_M:
+                break
+            model = com_path.point_mass_cop_at(t_walk) if sampling is None else com_path.frame_point_mass_cop_xy
+            # Where the floor would have to pull (no upward force), no CoP: no correction there.
+            correction = _interpolator(t_walk, np.nan_to_num(cop - model))
+            # Where the whole body's CoP still came too close to the edge, keep the model's further in.
+            short = np.clip(WALK_COP_MARGIN_M + MARGIN_STEP_M - cop_margin, 0.0, 5.0 * MARGIN_STEP_M)
+            extra = short if extra is None else extra + short
+        return _Balanced(best, tuple(rounds), "")
+
+    sampling = _frame_sampling(scene, t_lift, lift_cols, _load_at(lift.motion, t_lift), t_walk, com_end,
+                               height(t_walk[-1]))
+    tried = [(WalkComModel.FRAMES, balance(sampling))]
+    if tried[0][1].margin_m < WALK_COP_MARGIN_M:
+        tried.append((WalkComModel.GRID, balance(None)))
+    return _SolvedWalk(walk, walk_frames, time.perf_counter() - t0, tried)
 
 
 def _longer(extra_m: float) -> str:

@@ -149,6 +149,21 @@ def test_every_key_posture_keeps_the_feet_in_place():
         assert np.allclose(now, ref, atol=1e-9), name
 
 
+def test_fallbacks_replace_the_key_postures_as_guesses():
+    task = load_task("default")
+    ik = FrameIK(task)
+    q0 = ik.scene.q_standing
+    labels = [label for label, _ in ik.guesses(q0, [("frame before", q0), ("nominal posture", q0)])]
+    assert labels == ["warm start", "frame before", "nominal posture"]
+    assert [label for label, _ in ik.guesses(q0)][:2] == ["warm start", "pickup posture"]
+    # An unreachable frame is tried from those three guesses only, and reported as failed.
+    q, rep = ik.solve(0, np.array([1.6, 0.0, 1.0]), 0.0, q0, fallbacks=[("frame before", q0), ("nominal posture", q0)])
+    assert not rep.success and rep.attempts == 3
+    assert rep.guess in ("warm start", "frame before", "nominal posture")
+    with pytest.raises(InputError, match="frame before"):
+        next(iter(ik.guesses(None, [("frame before", q0[:3])])))
+
+
 def test_unreachable_frame_reports_the_grips():
     task = load_task("default")
     ik = FrameIK(task)

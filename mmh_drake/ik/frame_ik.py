@@ -222,30 +222,38 @@ class FrameIK:
         Wq = self.weights @ q_nom
         self.posture_cost.evaluator().UpdateCoefficients(2.0 * self.weights, -2.0 * Wq, float(q_nom @ Wq))
 
-    def guesses(self, q_warm=None):
+    def guesses(self, q_warm=None, fallbacks=None):
         """Initial guesses in the order tried: the warm start (if any), then the key
-        postures (the pickup posture first), each as (label, q)."""
+        postures (the pickup posture first), or ``fallbacks`` instead of the key postures
+        when given, each as (label, q)."""
         if q_warm is not None:
             yield "warm start", _checked_q(q_warm, len(self.names), "q_guess")
+        if fallbacks is not None:
+            for label, q in fallbacks:
+                yield label, _checked_q(q, len(self.names), label)
+            return
         yield "pickup posture", self.q_pickup
-        for name in KEY_POSTURES:
-            if name not in (PICKUP_POSTURE, UPRIGHT_POSTURE):
-                yield name, self.key_posture(name)
+        yield from self.key_posture_guesses()
 
-    def solve(self, index: int, p_WBox, yaw_rad: float, q_guess=None, blend: float = 1.0):
+    def key_posture_guesses(self):
+        """The key postures other than the pickup and upright ones, as (label, q) guesses."""
+        return [(name, self.key_posture(name)) for name in KEY_POSTURES
+                if name not in (PICKUP_POSTURE, UPRIGHT_POSTURE)]
+
+    def solve(self, index: int, p_WBox, yaw_rad: float, q_guess=None, blend: float = 1.0, fallbacks=None):
         """Solve frame ``index`` for the box centre ``p_WBox`` (m, W) and yaw (rad), with the
         nominal posture at ``blend`` (see :func:`~mmh_drake.ik.postures.nominal_blend`).
 
-        Tries ``q_guess`` (warm start) and then the key postures, up to
-        ``1 + task.solver.max_retries`` attempts; every attempt is checked by :meth:`check`.
-        Returns (q, FrameReport) of the first accepted attempt, else of the least violating
-        one with ``success=False``."""
+        Tries ``q_guess`` (warm start) and then the key postures, or the (label, q) pairs of
+        ``fallbacks`` instead of them, up to ``1 + task.solver.max_retries`` attempts; every
+        attempt is checked by :meth:`check`. Returns (q, FrameReport) of the first accepted
+        attempt, else of the least violating one with ``success=False``."""
         sc = self.scene
         sc.set_box_pose(p_WBox, yaw_rad)
         self.set_nominal(blend)
         best = None
         total_ms = 0.0
-        guesses = self.guesses(q_guess)
+        guesses = self.guesses(q_guess, fallbacks)
         label, guess = next(guesses)
         for k in range(1, 2 + self.task.solver.max_retries):
             sc.plant.SetPositions(sc.plant_context, guess)  # start the CoM variables consistent

@@ -18,6 +18,8 @@ SNOPT_CANNOT_IMPROVE = 41
 #: tolerance), 31 and 32 iteration limits, 41-44 numerical difficulties. Whether that point
 #: is feasible is for an independent check of every row to say.
 SNOPT_STOPPED_AT_POINT = frozenset({13, 31, 32, 41, 42, 43, 44})
+#: SNOPT INFO codes of its iteration limits (31 the minor, 32 the major iterations limit).
+SNOPT_ITERATION_LIMITS = frozenset({31, 32})
 
 
 @dataclass(frozen=True)

@@ -12,7 +12,9 @@ phases, each at rest at both ends; each is solved so that the floor can produce 
    body follows it frame by frame (:class:`~mmh_drake.ik.frame_ik.FrameIK`: the CoM held on the
    path, the pelvis at the gait plan's height, the feet where the walk has them, the box at the
    hold moving with the CoM; the posture cost pulls toward the posture predicted at constant
-   joint rates and toward the one the lift ends with). The walk starts with
+   joint rates and toward the one the lift ends with; a frame is warm started from that
+   prediction, then from the frame before and the nominal posture, and only then from the
+   lift's key postures, which put a frame far from its neighbours). The walk starts with
    :data:`~mmh_drake.planning.gait.INITIATION_S` more standing before the first toe off and ends
    with :data:`~mmh_drake.planning.gait.TERMINATION_S` more after the last heel strike: a
    balanced start has to shift the weight over the stance foot first; a walk long enough
@@ -57,7 +59,7 @@ from ..dynamics.smoothing import smooth_derivatives
 from ..errors import InputError, SolverError
 from ..ik.frame_ik import PELVIS_TRANSLATION, FrameIK
 from ..ik.report import FrameOutcome, FrameReport
-from ..ik.solvers import SolverStatus
+from ..ik.solvers import SNOPT_ITERATION_LIMITS, SolverStatus
 from ..motion.columns import unwrap_pelvis_angles
 from ..motion.motion import LoadPath, Motion, MotionSource
 from ..planning.box_geometry import handle_positions_W
@@ -518,8 +520,19 @@ def _follow(ik: FrameIK, walk: WalkPath, com_path: ComPath, t_walk, q_hold, hold
         # penalizes joint accelerations, what the dynamics is made of: without it the pelvis
         # rolls by 0.1 rad in one frame where a foot leaves the floor) and, by HOLD_PULL,
         # toward the posture the lift ends with (so the walk does not drift from it).
-        ik.use_pickup_posture((1.0 - HOLD_PULL) * guess + HOLD_PULL * q_hold)
-        q, report = ik.solve(k, p_box[k], 0.0, guess, blend=0.0)
+        nominal = (1.0 - HOLD_PULL) * guess + HOLD_PULL * q_hold
+        ik.use_pickup_posture(nominal)
+        # Guesses near the frames around first, and on from where SNOPT stopped at its
+        # iteration limit; the lift's key postures last: a walk frame solved from a stoop can
+        # differ from its neighbours by 0.8 rad, and the inverse dynamics of that jump needs
+        # the floor to pull.
+        near = ([("frame before", qs[-1])] if k > 1 else []) + [("nominal posture", nominal)]
+        q, report = ik.solve(k, p_box[k], 0.0, guess, blend=0.0, fallbacks=near)
+        if _unsolved(report) and report.solver_info in SNOPT_ITERATION_LIMITS:
+            q, report = ik.solve(k, p_box[k], 0.0, q, blend=0.0, fallbacks=())
+            report = replace(report, guess=f"on after the iteration limit; {report.guess}")
+        if _unsolved(report):
+            q, report = ik.solve(k, p_box[k], 0.0, None, blend=0.0, fallbacks=ik.key_posture_guesses())
         if report.only_solver_failed:
             # Every constraint holds by the independent check; SNOPT only stopped (an iteration
             # limit) before certifying optimality: kept, and said so, like its INFO 41.
@@ -532,6 +545,11 @@ def _follow(ik: FrameIK, walk: WalkPath, com_path: ComPath, t_walk, q_hold, hold
     ik.set_pelvis_position(None)
     return np.array(qs), reports, p_box, contact
 
+
+
+def _unsolved(report) -> bool:
+    """A walk frame not solved: some row violated (not only SNOPT's certificate missing)."""
+    return not report.success and not report.only_solver_failed
 
 def _walk_cop(body, task, t_lift, lift_cols, t_walk, q_walk, scene, lift, plan, p_box, contact):
     """The whole body's needed CoP (n, 2) and its margin over the feet in contact (n,) at the

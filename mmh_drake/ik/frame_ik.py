@@ -265,7 +265,7 @@ class FrameIK:
             report = self.check(index, q, SolverStatus.of(result), solve_ms=total_ms, attempts=k, guess=label)
             if report.success:
                 return q, report
-            if best is None or _worst(report) < _worst(best[1]):
+            if best is None or report.worst_violation < best[1].worst_violation:
                 best = (q, report)
             if report.only_solver_failed and not label.startswith("restart"):
                 # Feasible but SNOPT stopped (e.g. "current point cannot be improved" at the
@@ -332,7 +332,3 @@ def _checked_q(q, n: int, field_name: str) -> np.ndarray:
         raise InputError(field_name, f"expected {n} finite positions, got shape {q.shape}",
                          f"{n} values in plant order (see FrameIK.names)")
     return q
-
-
-def _worst(report: FrameReport) -> float:
-    return max((a for _, a in report.violated if np.isfinite(a)), default=0.0) + (0 if report.violated else -1)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from enum import Enum
 
@@ -50,6 +51,12 @@ class FrameReport:
             return f"frame {self.index}: ok"
         viol = ", ".join(f"{n} by {a:.3g}" for n, a in self.violated) or "none reported"
         return f"frame {self.index}: IK failed ({self.solution_result}); violated: {viol}"
+
+    @property
+    def worst_violation(self) -> float:
+        """The largest finite violated amount (-1 where nothing is violated): of two attempts
+        at a frame, the one with the smaller violates least."""
+        return max((a for _, a in self.violated if math.isfinite(a)), default=0.0) + (0 if self.violated else -1)
 
     @property
     def only_solver_failed(self) -> bool:

@@ -532,7 +532,10 @@ def _follow(ik: FrameIK, walk: WalkPath, com_path: ComPath, t_walk, q_hold, hold
             q, report = ik.solve(k, p_box[k], 0.0, q, blend=0.0, fallbacks=())
             report = replace(report, guess=f"on after the iteration limit; {report.guess}")
         if _unsolved(report):
+            near_q, near_report = q, report
             q, report = ik.solve(k, p_box[k], 0.0, None, blend=0.0, fallbacks=ik.key_posture_guesses())
+            if _unsolved(report) and near_report.worst_violation < report.worst_violation:
+                q, report = near_q, near_report  # the failure reported is the least violating one
         if report.only_solver_failed:
             # Every constraint holds by the independent check; SNOPT only stopped (an iteration
             # limit) before certifying optimality: kept, and said so, like its INFO 41.

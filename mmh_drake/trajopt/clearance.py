@@ -46,8 +46,8 @@ def clearance_lower_bounds(kinds, clearance_m: float, margin_m: float, *, last: 
     program cannot move it; its rows then ask what the per-frame IK accepts of a posture
     (its tolerance ``CLEARANCE_TOL_M`` below each bound), not the margin the other knots keep
     for the motion between them. A set-down starts from the walk's last frame, which the IK
-    accepts with the box within that tolerance of the clearance: with the margin asked there,
-    no motion could be feasible."""
+    accepts with the box within that tolerance of the clearance: the margin asked there made
+    the program infeasible wherever that posture sits inside it."""
     slack = CLEARANCE_TOL_M if given else 0.0
     out = []
     for kind in kinds:

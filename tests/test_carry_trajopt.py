@@ -178,6 +178,15 @@ def test_step_walks_with_dynamic_balance(step):
     # The lift ends, and the walk starts, with the pelvis near upright (its pitch bound).
     hold = step.lift.motion.columns[-1, CSV_POSITION_COLUMNS.index("pelvis_pitch")]
     assert abs(hold) <= HOLD_PELVIS_PITCH_MAX_RAD + 1e-6, hold
+    # No joint turns faster between walk frames than joints do in walking: the knee's swing
+    # peaks at about 6 rad/s at natural speed (Winter 2009, "Biomechanics and Motor Control of
+    # Human Movement", gait data). A walk frame solved far from its neighbours (0.8 rad at
+    # 20 frames/s: 16 rad/s) is no motion a body performs.
+    m = step.motion
+    angles = [i for i, c in enumerate(CSV_POSITION_COLUMNS) if c not in ("pelvis_x", "pelvis_y", "pelvis_z")]
+    walk = np.flatnonzero(step.walking.plan.phase == "walk")
+    rate = np.abs(np.diff(m.columns[:, angles], axis=0)) / np.diff(m.time_s)[:, None]
+    assert rate[walk[0] - 1:walk[-1] + 1].max() <= 10.0
 
 
 def test_step_kinetics_single_support_and_momentum(step):

@@ -271,7 +271,6 @@ def solve_walking_trajopt(task: Task, options: TrajoptOptions = TrajoptOptions()
     plan = plan_walking_task(task, frames, g, **gait)
     if frames is None and plan.duration_s * MIN_FRAME_RATE_HZ > len(plan.time_s):
         plan = plan_walking_task(task, math.ceil(plan.duration_s * MIN_FRAME_RATE_HZ), g, **gait)
-    t = plan.time_s
     # The lift ends in a posture fit to walk (HOLD_PELVIS_PITCH_MAX_RAD).
     lift_options = replace(options, end_pelvis_pitch_max_rad=HOLD_PELVIS_PITCH_MAX_RAD)
     lift = solve_trajopt(plan.lift_task, lift_options, solver, frames=_phase_frames(plan.t_lift_s),
@@ -285,7 +284,6 @@ def solve_walking_trajopt(task: Task, options: TrajoptOptions = TrajoptOptions()
     extra_m = 0.0
     walk_s_before = 0.0
     while True:
-        t = plan.time_s
         solved = _solve_walk(ik, description.body, task, options, plan, lift, hold, standing)
         walk, walk_frames, walk_s, tried = solved.walk, solved.frames, solved.seconds, solved.tried
         margins = tuple(m for _, b in tried for m in b.rounds)
@@ -324,6 +322,7 @@ def solve_walking_trajopt(task: Task, options: TrajoptOptions = TrajoptOptions()
         walk_s_before += walk_s
         plan = plan_walking_task(task, len(plan.time_s), g, **gait, extra_distance_m=extra_m)
     walk_s += walk_s_before
+    t = plan.time_s
     lift_cols = _columns_at(lift.motion, t[plan.phase == "lift"])
     set_times = t[plan.phase == "set_down"] - plan.t_walk_end_s
     set_cols = _columns_at(set_down.motion, set_times) + shift

@@ -10,8 +10,8 @@ phases, each at rest at both ends; each is solved so that the floor can produce 
    same as with the per-frame IK), and a horizontal CoM path whose needed centre of pressure
    stays on the feet in contact (:func:`mmh_drake.trajopt.walk_com.plan_com_path`). The whole
    body follows it frame by frame (:class:`~mmh_drake.ik.frame_ik.FrameIK`: the CoM held on the
-   path, the pelvis at the gait plan's height, the feet where the walk has them, the box at the
-   hold moving with the CoM; the posture cost pulls toward the posture predicted at constant
+   path, the pelvis at the gait plan's height, the feet where the walk has them, the box moving
+   with the CoM, :data:`BOX_WALK_SLACK_M` further out than at the hold; the posture cost pulls toward the posture predicted at constant
    joint rates and toward the one the lift ends with; a frame is warm started from that
    prediction, then from the frame before and the nominal posture, and only then from the
    lift's key postures, which put a frame far from its neighbours). The walk starts with
@@ -65,7 +65,7 @@ from ..motion.motion import LoadPath, Motion, MotionSource
 from ..planning.box_geometry import handle_positions_W
 from ..planning.carry_path import WalkingTaskPlan, plan_walking_task
 from ..planning.gait import INITIATION_S, START_STEP_FRACTIONS, TERMINATION_S
-from ..planning.walk_path import WalkPath, plan_walk
+from ..planning.walk_path import WalkPath, min_jerk, plan_walk
 from ..scene.builder import SceneDescription, build_scene
 from ..simulation.walking import SampledBoxPath, WalkingSolution, hold_feet_on_walk, standing_foot_points
 from ..tasks.schema import Task
@@ -81,8 +81,10 @@ SHOULDER_LAW_ROWS = ("listing_", "donders_")
 
 #: Corrections of the CoM program by the whole body's needed CoP (see the module doc); the
 #: program kept is the one whose whole-body CoP came furthest inside the feet, since a
-#: correction need not improve on the one before.
-MAX_CORRECTIONS = 10
+#: correction need not improve on the one before. A correction costs a walk of per-frame IK
+#: solves (1 to 3 s for a 3 m carry); the corrections of a small subject's longer carry
+#: walk came closer at every round but took 20 to come inside the feet.
+MAX_CORRECTIONS = 20
 #: The least needed-CoP margin (m) over the walk frames at which the corrections stop: the
 #: issue's acceptance (>= 0.01 m inside the feet); the CoM program itself keeps the point-mass
 #: CoP ``options.cop_margin_m`` inside the stricter support regions of
@@ -125,6 +127,16 @@ PHASE_SAMPLES_PER_S = 100
 #: Rest (s) appended after the walk for the kinetics of the correction (the walk ends at rest;
 #: the smoothing filter needs frames on both sides).
 REST_PAD_S = 0.5
+#: How much further forward (m, W x) than at the hold the box is carried while walking,
+#: blended in over the standing start (:data:`~mmh_drake.planning.gait.INITIATION_S`) and out
+#: over the standing end (:data:`~mmh_drake.planning.gait.TERMINATION_S`) by the minimum-jerk
+#: profile. The box moves with the CoM of body and box, and the trunk does not: the swinging
+#: legs move the CoM against the trunk by 5 to 8 cm over a 3 m carry's walk. At the hold the
+#: box is one clearance from the trunk, so where the trunk comes forward of its place at the
+#: hold the IK has to lean the trunk away and twist the arms to keep the clearance, and for
+#: small subjects it ran out of posture in the first steps (the trunk at the box, shoulders
+#: at their limits). Model choice: 3 cm, about half that excursion.
+BOX_WALK_SLACK_M = 0.03
 
 
 class WalkComModel(Enum):
@@ -503,7 +515,7 @@ def _rest_pad(t_walk) -> np.ndarray:
 def _follow(ik: FrameIK, walk: WalkPath, com_path: ComPath, t_walk, q_hold, hold_m, com0, p_pelvis0):
     """Solve the walk frames at ``t_walk`` (s): the feet where ``walk`` has them, the CoM of
     body and box on ``com_path``, the pelvis at the walk's height, the box at the hold moved
-    with the CoM. Returns (q (n, nq), reports, box centres (n, 3), contact (n, 2)), m, W."""
+    with the CoM and :func:`_box_slack_m` further out. Returns (q (n, nq), reports, box centres (n, 3), contact (n, 2)), m, W."""
     qs, reports = [], []
     p_box = np.zeros((len(t_walk), 3))
     contact = np.ones((len(t_walk), 2), bool)
@@ -513,7 +525,8 @@ def _follow(ik: FrameIK, walk: WalkPath, com_path: ComPath, t_walk, q_hold, hold
         on = hold_feet_on_walk(ik, walk, tk, com_target_xy=c)
         ik.set_pelvis_position([np.nan, np.nan, z_pelvis], lower_by_m=PELVIS_DROP_M)
         ik.set_com_position(c)
-        p_box[k] = hold_m + np.array([c[0] - com0[0], c[1] - com0[1], z_pelvis - p_pelvis0[2]])
+        p_box[k] = hold_m + np.array([c[0] - com0[0] + _box_slack_m(tk, t_walk[0], t_walk[-1]), c[1] - com0[1],
+                                      z_pelvis - p_pelvis0[2]])
         guess = q_hold if k == 0 else qs[-1] if k == 1 else 2.0 * qs[-1] - qs[-2]
         # The posture cost pulls toward the frame predicted at constant joint rates (so it
         # penalizes joint accelerations, what the dynamics is made of: without it the pelvis
@@ -547,6 +560,12 @@ def _follow(ik: FrameIK, walk: WalkPath, com_path: ComPath, t_walk, q_hold, hold
     ik.set_pelvis_position(None)
     return np.array(qs), reports, p_box, contact
 
+
+
+def _box_slack_m(t_s: float, t_start_s: float, t_end_s: float) -> float:
+    """How far (m) ahead of its place at the hold the box is carried at ``t_s`` (s) of a walk
+    from ``t_start_s`` to ``t_end_s``: :data:`BOX_WALK_SLACK_M`, blended in and out."""
+    return BOX_WALK_SLACK_M * float(min_jerk((t_s - t_start_s) / INITIATION_S) * min_jerk((t_end_s - t_s) / TERMINATION_S))
 
 
 def _unsolved(report) -> bool:

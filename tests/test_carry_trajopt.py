@@ -40,6 +40,13 @@ def step():
     return result
 
 
+@pytest.fixture(scope="module")
+def carry():
+    result = solve_walking_trajopt(load_task("carry_slow_20lb"))
+    assert result.success, result.describe_failure()
+    return result
+
+
 def _walk(distance_m=1.5):
     g = body_geometry(load_task("default").subject)
     plan = plan_footsteps(distance_m, 1.75, 1.3, 0.0, half_step_width_m=g.hip_half_width_m, initiation_s=0.5,
@@ -204,6 +211,29 @@ def test_step_phases_join_without_jumps(step):
     assert np.all(steps <= inside + math.radians(1.0))
     assert speed < 1.0
     assert step.phase_join_jump_rad < math.radians(1.0)
+
+
+def test_carry_walks_with_dynamic_balance(carry):
+    """The 3 m carry: every frame solved, the stance feet fixed, the needed centre of pressure
+    inside the feet in contact at every frame by the whole-body inverse dynamics, one foot
+    taking the whole ground reaction in single support, the phases joined at rest, and the
+    box kept clear of the body (the per-frame check of every walk frame) although it is
+    carried further out than at the hold while walking."""
+    sim = walking_simulation_result(carry)
+    check_walk(sim)
+    kin = analyze_motion(sim.motion)
+    assert np.nanmin(kin.table["cop_support_margin_m"].to_numpy()) >= COP_MARGIN_M
+    assert carry.walking.plan.footsteps.distance_m >= 3.0
+    check_contact_schedule_kinetics(sim.motion, min_single_support_frames=20)
+    steps, inside, speed = phase_junction_steps(sim)
+    assert np.all(steps <= inside + math.radians(1.0)) and speed < 1.0
+
+
+@pytest.mark.xfail(strict=True, reason="the carry's walk needs about 2 times the knee's strength (README)")
+def test_carry_walk_is_within_strength(carry):
+    """Known limitation: the per-frame IK follows the balanced CoM path frame by frame and
+    knows nothing of strength; the walk's knee, hip and lumbar moments exceed it."""
+    assert max(carry.peak_torque_ratio.values()) <= 1.005
 
 
 def test_cli_step_trajopt_writes_the_walk(tmp_path):

@@ -116,9 +116,12 @@ def _trajopt(task, args, posture):
     over = {j: r for j, r in trajopt.peak_torque_ratio.items() if r >= 1.005}
     if over:
         worst = max(over, key=over.get)
+        fraction = trajopt.options.strength_fraction
+        # A walk is followed frame by frame by the per-frame IK, which knows no strength.
+        why = (f"the walk is not held to strength; the lift and set-down programs hold {fraction:.2f} at their "
+               "points only" if task.walks else f"the program holds {fraction:.2f} at its points only")
         print(f"mmh-drake simulate: warning: the motion needs {worst} at {over[worst]:.2f} of its strength "
-              f"({len(over)} joint(s) above strength; the program holds {trajopt.options.strength_fraction:.2f} at "
-              "its points only)", file=sys.stderr)
+              f"({len(over)} joint(s) above strength; {why})", file=sys.stderr)
     return result
 
 

@@ -23,7 +23,7 @@ from mmh_drake.trajopt.problem import TrajoptOptions
 from mmh_drake.trajopt.simulation_result import simulation_result
 from mmh_drake.trajopt.solve import solve_trajopt
 from mmh_drake.trajopt.whole_body import WholeBodyLiftProblem
-from mmh_drake.trajopt.whole_body_solve import ROW_TOL, warm_start
+from mmh_drake.trajopt.whole_body_solve import ROW_TOL, recompute_torques, warm_start
 
 from helpers.contact_checks import realizable_by_corners
 
@@ -190,6 +190,47 @@ def test_warm_start_split_is_inside_the_cones(twist_problem):
         b = problem.bindings[f"ground_{c}"]
         values = b.evaluator().Eval(guess[problem.prog.FindDecisionVariableIndices(b.variables())])
         assert values.max() <= 1e-6
+
+
+def test_recomputed_torques_are_the_ones_the_motion_needs_within_strength(twist_problem):
+    """recompute_torques sets each point's tau to the torques its joint rows need, clipped to
+    the strength bounds, touching no other variable: the joint rows then hold exactly where
+    the need is within strength and keep only the need beyond it elsewhere, never more than
+    before. At the warm start of a twist (a per-frame IK motion, which needs more than
+    strength at some points), with tau 1e-3 off at point 2 and the ground wrench at point 4
+    five body weights off, which the joints cannot take."""
+    problem, guess = twist_problem
+    prog = problem.prog
+    x = guess.copy()
+    x[prog.FindDecisionVariableIndices(problem.tau[2])] += 1e-3
+    x[prog.FindDecisionVariableIndices(problem.grf[4])] += 5.0
+
+    def rows(xv, c):
+        b = problem.bindings[f"dynamics_{c}"]
+        return b.evaluator().Eval(xv[prog.FindDecisionVariableIndices(b.variables())])
+
+    n = len(problem.t_points)
+    before = [rows(x, c) for c in range(n)]
+    assert np.abs(before[2][6:]).max() == pytest.approx(1e-3, rel=1e-6)
+    out, largest = recompute_torques(problem, x)
+    assert largest >= 1e-3
+    moved = np.zeros(len(x), bool)
+    for c in range(n):
+        moved[prog.FindDecisionVariableIndices(problem.tau[c])] = True
+    np.testing.assert_array_equal(out[~moved], x[~moved])  # the motion and the wrenches untouched
+    for c in range(n):
+        b = problem.bindings[f"strength_{c}"].evaluator()
+        tau_before = x[prog.FindDecisionVariableIndices(problem.tau[c])]
+        needed = tau_before + before[c][6:]
+        tau = out[prog.FindDecisionVariableIndices(problem.tau[c])]
+        assert np.all(b.lower_bound() <= tau) and np.all(tau <= b.upper_bound())
+        after = rows(out, c)
+        np.testing.assert_array_equal(after[:6], before[c][:6])  # the floating base's rows are the wrenches'
+        beyond = needed - np.clip(needed, b.lower_bound(), b.upper_bound())
+        np.testing.assert_allclose(after[6:], beyond, atol=1e-12)
+        if np.all(tau_before >= b.lower_bound()) and np.all(tau_before <= b.upper_bound()):
+            assert np.all(np.abs(after[6:]) <= np.abs(before[c][6:]) + 1e-12)
+    assert np.abs(rows(out, 2)[6:]).max() < 1e-12 and np.abs(rows(out, 4)[6:]).max() > 0.1
 
 
 #: Knots of the suite's whole-body solve: 8, not the default 12, which takes a core for 5 to

@@ -88,6 +88,10 @@ class TrajoptResult:
     #: The kinetics of ``motion`` (:func:`~mmh_drake.dynamics.analyze.analyze_motion`), from
     #: which the CoP margin and the peak torque ratios come; None when not computed.
     kinetics: KineticsResult | None = None
+    #: Whole-body problem: the largest change (strength units) of the torque variables when
+    #: they were set to those the motion needs
+    #: (:func:`~mmh_drake.trajopt.whole_body_solve.recompute_torques`); 0 for the sagittal one.
+    torque_recompute_change: float = 0.0
 
     @property
     def knots_used(self) -> int:
@@ -156,4 +160,5 @@ class TrajoptResult:
                 "min_cop_support_margin_m": self.min_cop_support_margin_m,
                 "peak_torque_ratio": self.peak_torque_ratio, "initial_grip_offset_m": self.initial_grip_offset_m,
                 "free_stance": self.options.free_stance, "stance_offset_m": self.stance_offset_m,
-                "violated_knot_rows": [{"knot": k, "constraint": n, "amount": a} for k, n, a in self.violated]}
+                "violated_knot_rows": [{"knot": k, "constraint": n, "amount": a} for k, n, a in self.violated],
+                "torque_recompute_change": self.torque_recompute_change}

@@ -72,6 +72,32 @@ def solve(problem: WholeBodyLiftProblem, guess: np.ndarray, restarts: int = 2):
     return solve_with_restarts(engine, problem.prog, guess, opts, restarts)
 
 
+def recompute_torques(problem: WholeBodyLiftProblem, x: np.ndarray) -> tuple[np.ndarray, float]:
+    """``x`` with each point's ``tau`` set to the joint torques its motion and ground wrenches
+    need (the inverse dynamics' joint rows, exactly), clipped to the point's strength bounds;
+    returns (x, the largest change in strength units).
+
+    The joint rows are linear in ``tau`` (``ID(q, qd, qdd, grf) / scale - tau``): ``tau``
+    only names the torques of the motion, and SNOPT leaves them off by its feasibility
+    tolerance, which is relative to the size of x (a joint row 1.03e-4 off beside ROW_TOL's
+    1e-4 on a "solution found"). The motion, the ground wrenches and every other row are
+    not touched. Where the motion needs more than a strength bound, the row keeps what it
+    needs beyond it, never more than SNOPT left (``tau`` was within the bound)."""
+    prog = problem.prog
+    x = np.array(x, float)
+    largest = 0.0
+    for c in range(len(problem.t_points)):
+        dynamics = problem.bindings[f"dynamics_{c}"]
+        rows = dynamics.evaluator().Eval(x[prog.FindDecisionVariableIndices(dynamics.variables())])
+        strength = problem.bindings[f"strength_{c}"].evaluator()
+        i_tau = prog.FindDecisionVariableIndices(problem.tau[c])
+        # The floating-base rows come first; the joint rows are ID / scale - tau.
+        tau = np.clip(x[i_tau] + rows[6:], strength.lower_bound(), strength.upper_bound())
+        largest = max(largest, float(np.max(np.abs(tau - x[i_tau]))))
+        x[i_tau] = tau
+    return x, largest
+
+
 def sample_motion(problem: WholeBodyLiftProblem, Z: np.ndarray, frames: int) -> tuple[Motion, np.ndarray]:
     """The spline solution at ``frames`` uniform times: the worker's q (the pelvis placed by
     the anchor foot) and the pose of the box the hands hold; and qdot (frames, nq)."""
@@ -101,21 +127,21 @@ def solve_whole_body(task: Task, options: TrajoptOptions = TrajoptOptions(), fra
     guess = warm_start(problem, warm.motion)
     build_s = time.perf_counter() - t0
     result, attempts, solve_s = solve(problem, guess, restarts)
-    x = result.GetSolution()
+    x, torque_change = recompute_torques(problem, result.GetSolution())
     Z = result.GetSolution(problem.Z)
     reports = tuple(point_report(problem, c, x) for c in range(len(problem.t_points)))
     n = task.frames if frames is None else frames
     motion, qd = sample_motion(problem, Z, n)
     kin = analyze_motion(motion)
     peak = peak_torque_ratios(kin.table, problem.strengths)
-    costs = {"torque": float(sum(problem.bindings[f"torque_{c}"].evaluator().Eval(result.GetSolution(
-                 problem.tau[c]))[0] for c in range(len(problem.t_points)))),
+    costs = {"torque": float(sum(problem.bindings[f"torque_{c}"].evaluator().Eval(
+                 x[problem.prog.FindDecisionVariableIndices(problem.tau[c])])[0] for c in range(len(problem.t_points)))),
              "acceleration": float(problem.bindings["acceleration"].evaluator().Eval(Z.reshape(-1))[0])}
     v_columns = problem.scene.columns.to_columns(qd)
     return TrajoptResult(task, options, TrajoptSolver.SNOPT, motion, SolverStatus.of(result), reports, costs,
                          solve_s, build_s, warm_s, problem.evaluations, Z,
                          float(np.nanmin(kin.table["cop_support_margin_m"])), peak, warm, attempts, None, 0.0,
-                         v_columns, "whole-body", kin)
+                         v_columns, "whole-body", kin, torque_recompute_change=torque_change)
 
 
 def point_report(problem: WholeBodyLiftProblem, c: int, x: np.ndarray) -> KnotReport:

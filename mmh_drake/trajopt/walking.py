@@ -11,10 +11,11 @@ phases, each at rest at both ends; each is solved so that the floor can produce 
    stays on the feet in contact (:func:`mmh_drake.trajopt.walk_com.plan_com_path`). The whole
    body follows it frame by frame (:class:`~mmh_drake.ik.frame_ik.FrameIK`: the CoM held on the
    path, the pelvis at the gait plan's height, the feet where the walk has them, the box moving
-   with the CoM, :data:`BOX_WALK_SLACK_M` further out than at the hold; the posture cost pulls toward the posture predicted at constant
-   joint rates and toward the one the lift ends with; a frame is warm started from that
-   prediction, then from the frame before and the nominal posture, and only then from the
-   lift's key postures, which put a frame far from its neighbours). The walk starts with
+   with the CoM, :data:`BOX_WALK_SLACK_M` further out than at the hold; the posture cost pulls
+   toward the posture predicted at constant joint rates and toward the one the lift ends
+   with; a frame is warm started from that prediction, then from the frame before and the
+   nominal posture, and only then from the lift's key postures, which put a frame far from
+   its neighbours). The walk starts with
    :data:`~mmh_drake.planning.gait.INITIATION_S` more standing before the first toe off and ends
    with :data:`~mmh_drake.planning.gait.TERMINATION_S` more after the last heel strike: a
    balanced start has to shift the weight over the stance foot first; a walk long enough
@@ -83,7 +84,8 @@ SHOULDER_LAW_ROWS = ("listing_", "donders_")
 #: program kept is the one whose whole-body CoP came furthest inside the feet, since a
 #: correction need not improve on the one before. A correction costs a walk of per-frame IK
 #: solves (1 to 3 s for a 3 m carry); the corrections of a small subject's longer carry
-#: walk came closer at every round but took 20 to come inside the feet.
+#: walk came closer over the rounds, though not at each one, and took 20 to come inside the
+#: feet.
 MAX_CORRECTIONS = 20
 #: The least needed-CoP margin (m) over the walk frames at which the corrections stop: the
 #: issue's acceptance (>= 0.01 m inside the feet); the CoM program itself keeps the point-mass
@@ -515,7 +517,8 @@ def _rest_pad(t_walk) -> np.ndarray:
 def _follow(ik: FrameIK, walk: WalkPath, com_path: ComPath, t_walk, q_hold, hold_m, com0, p_pelvis0):
     """Solve the walk frames at ``t_walk`` (s): the feet where ``walk`` has them, the CoM of
     body and box on ``com_path``, the pelvis at the walk's height, the box at the hold moved
-    with the CoM and :func:`_box_slack_m` further out. Returns (q (n, nq), reports, box centres (n, 3), contact (n, 2)), m, W."""
+    with the CoM and :func:`_box_slack_m` further out. Returns (q (n, nq), reports, box
+    centres (n, 3), contact (n, 2)), m, W."""
     qs, reports = [], []
     p_box = np.zeros((len(t_walk), 3))
     contact = np.ones((len(t_walk), 2), bool)
@@ -561,11 +564,11 @@ def _follow(ik: FrameIK, walk: WalkPath, com_path: ComPath, t_walk, q_hold, hold
     return np.array(qs), reports, p_box, contact
 
 
-
 def _box_slack_m(t_s: float, t_start_s: float, t_end_s: float) -> float:
     """How far (m) ahead of its place at the hold the box is carried at ``t_s`` (s) of a walk
     from ``t_start_s`` to ``t_end_s``: :data:`BOX_WALK_SLACK_M`, blended in and out."""
-    return BOX_WALK_SLACK_M * float(min_jerk((t_s - t_start_s) / INITIATION_S) * min_jerk((t_end_s - t_s) / TERMINATION_S))
+    blend = min_jerk((t_s - t_start_s) / INITIATION_S) * min_jerk((t_end_s - t_s) / TERMINATION_S)
+    return BOX_WALK_SLACK_M * float(blend)
 
 
 def _unsolved(report) -> bool:

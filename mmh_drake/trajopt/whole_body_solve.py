@@ -134,8 +134,9 @@ def solve_whole_body(task: Task, options: TrajoptOptions = TrajoptOptions(), fra
     motion, qd = sample_motion(problem, Z, n)
     kin = analyze_motion(motion)
     peak = peak_torque_ratios(kin.table, problem.strengths)
-    costs = {"torque": float(sum(problem.bindings[f"torque_{c}"].evaluator().Eval(
-                 x[problem.prog.FindDecisionVariableIndices(problem.tau[c])])[0] for c in range(len(problem.t_points)))),
+    torque = [problem.bindings[f"torque_{c}"].evaluator().Eval(x[problem.prog.FindDecisionVariableIndices(tau)])[0]
+              for c, tau in enumerate(problem.tau)]
+    costs = {"torque": float(sum(torque)),
              "acceleration": float(problem.bindings["acceleration"].evaluator().Eval(Z.reshape(-1))[0])}
     v_columns = problem.scene.columns.to_columns(qd)
     return TrajoptResult(task, options, TrajoptSolver.SNOPT, motion, SolverStatus.of(result), reports, costs,

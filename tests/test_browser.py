@@ -1,6 +1,7 @@
 """The offline replay, proven in a real browser: ``animation.html`` of a simulated lift is
-opened in headless Chromium with the network off, screenshotted at two times, and the
-body must be drawn in both and have moved (stood up) between them.
+opened in headless Chromium with the network off, paused at two times of the motion by the
+URL's ``#t=`` (so the screenshots do not depend on when the browser gets to take them), and
+the body must be drawn in both and have moved (stood up) between them.
 
 Chromium: Debian's ``chromium-headless-shell`` (or ``chromium``), software WebGL through
 SwiftShader. ``.ci/run`` installs it and sets ``CI``; in CI a missing browser fails the
@@ -20,9 +21,12 @@ from matplotlib.image import imread
 from mmh_drake.cli.main import main
 
 BROWSERS = ("chromium-headless-shell", "chromium")
-#: Virtual times (ms after load) of the two screenshots: early in the lift (bent over the
-#: box) and late (standing, box raised). The default lift lasts 1.91 s.
-EARLY_MS, LATE_MS = 300, 1200
+#: Times of the motion (s) of the two screenshots: early in the lift (bent over the box) and
+#: late (standing, box raised). The default lift lasts 1.91 s.
+EARLY_S, LATE_S = 0.3, 1.2
+#: Virtual time (ms) Chromium gives the page before its screenshot: loading only, as the
+#: recording is paused at the URL's time.
+LOAD_BUDGET_MS = 3000
 WINDOW = (800, 600)
 
 
@@ -35,12 +39,12 @@ def browser() -> str:
     return found
 
 
-def screenshot(exe: str, html, png, budget_ms: int) -> np.ndarray:
+def screenshot(exe: str, html, png, fragment: str = "", budget_ms: int = LOAD_BUDGET_MS) -> np.ndarray:
     cmd = [exe, "--headless", "--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
            f"--window-size={WINDOW[0]},{WINDOW[1]}", "--hide-scrollbars",
            # Network off: no proxy reachable, no name resolves; the file must need neither.
            "--proxy-server=http://127.0.0.1:9", "--host-resolver-rules=MAP * ~NOTFOUND",
-           f"--virtual-time-budget={budget_ms}", f"--screenshot={png}", html.resolve().as_uri()]
+           f"--virtual-time-budget={budget_ms}", f"--screenshot={png}", html.resolve().as_uri() + fragment]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0 and png.is_file(), proc.stderr[-2000:]
     return imread(png)[..., :3]  # floats 0..1, (rows, columns, RGB)
@@ -64,13 +68,14 @@ def test_animation_html_draws_the_body_and_it_moves(tmp_path):
     html = out / "animation.html"
     text = html.read_text()
     assert '<script src="http' not in text and "<link rel=\"stylesheet\" href=\"http" not in text
-    early = screenshot(exe, html, tmp_path / "early.png", EARLY_MS)
-    late = screenshot(exe, html, tmp_path / "late.png", LATE_MS)
-    assert early.shape == late.shape == (WINDOW[1], WINDOW[0], 3)
+    early = screenshot(exe, html, tmp_path / "early.png", f"#t={EARLY_S}")
+    late = screenshot(exe, html, tmp_path / "late.png", f"#t={LATE_S}")
+    playing = screenshot(exe, html, tmp_path / "playing.png")  # no #t=: the recording plays
+    assert early.shape == late.shape == playing.shape == (WINDOW[1], WINDOW[0], 3)
 
     # Drawn: a figure-sized patch of colour (the body is about 250 px tall at this camera),
     # not an empty or failed WebGL canvas.
-    for img in (early, late):
+    for img in (early, late, playing):
         assert body_mask(img).sum() > 3000
         assert len(shirt_rows(img)) > 1000
     # Moved: in the figure's region (the union of both masks' bounding boxes) many pixels

@@ -97,8 +97,38 @@ def animate_motion(motion: Motion, scene: SceneDescription | None = None, *, mes
         return None
     html_path = Path(html_path)
     html_path.parent.mkdir(parents=True, exist_ok=True)
-    html_path.write_text(meshcat.StaticHtml())
+    html_path.write_text(with_time_in_url(meshcat.StaticHtml()))
     return str(html_path)
+
+
+#: Appended to a recording's HTML: with ``#t=SECONDS`` in the URL (``animation.html#t=1.2``)
+#: the recording is shown paused at that time of the motion instead of playing, a posture one
+#: can link to or screenshot. Meshcat loads the recording asynchronously after this script,
+#: so the seek waits for the animator's ``load``.
+_SEEK_FROM_URL_SCRIPT = """<script>
+  (function () {
+    var match = /(?:^#|&)t=([0-9]*\\.?[0-9]+)/.exec(window.location.hash);
+    if (!match) return;
+    var t_s = parseFloat(match[1]);
+    var animator = viewer.animator;
+    var load = animator.load.bind(animator);
+    animator.load = function (animations, options) {
+      load(animations, options);
+      animator.pause();
+      animator.seek(t_s);
+      animator.display_progress(t_s);
+    };
+  })();
+</script>
+"""
+
+
+def with_time_in_url(html: str) -> str:
+    """Meshcat's ``StaticHtml`` page with :data:`_SEEK_FROM_URL_SCRIPT` before ``</body>``."""
+    at = html.rfind("</body>")
+    if at < 0:
+        raise RuntimeError("Meshcat's StaticHtml has no </body>: cannot add the #t= seek")
+    return html[:at] + _SEEK_FROM_URL_SCRIPT + html[at:]
 
 
 def show_posture(body: BodyModel | None = None, *, q_columns=None, meshcat=None, html_path=None):

@@ -8,11 +8,15 @@ left, z up, origin on the floor midway between the heels): origin and heading fr
 fitted heel and toe points at lift-off.
 
 The box: centred laterally between the fitted grip points at lift-off (the hands hold its
-sides; a sagittal box file has no lateral position), its width between them, height twice
-its starting centre height (it rests on the floor or its plate), handles where the grips
-are relative to its centre; its depth is not in the data and is the default task's
-(:data:`DEFAULT_BOX_DEPTH_M`, said in the task file). No platform: the end position is where
-the box was at arrival, held in the hands or put down.
+sides; a sagittal box file has no lateral position), handles where the grips are relative to
+its centre. Its size, when measured (``box_size_m``: depth, width, height), is the measured
+one, and the tracked point's height at rest (the box stands on the floor or its plate, upright)
+places the box's centre: half the height above the box's bottom. Otherwise the size is
+guessed, said in the task file: width between the grips, height twice the tracked point's
+rest height (the point taken for the centre), the default task's depth
+(:data:`DEFAULT_BOX_DEPTH_M`). The depth matters: the box's back face is where the clearance
+keeps the body away. No platform: the end position is where the box was at arrival, held in
+the hands or put down.
 """
 
 from __future__ import annotations
@@ -50,6 +54,8 @@ class MeasuredTask:
     initial_posture: dict[str, float]
     origin_W: np.ndarray
     yaw_rad: float
+    #: Whether ``box_size_m`` was measured (given), rather than guessed from the data.
+    box_size_measured: bool = False
 
     @property
     def duration_s(self) -> float:
@@ -62,8 +68,10 @@ def _to_task(p_W, origin, yaw) -> np.ndarray:
     return np.array([c * d[..., 0] + s * d[..., 1], -s * d[..., 0] + c * d[..., 1], d[..., 2]]).T
 
 
-def measured_task(motion: Motion) -> MeasuredTask:
-    """The :class:`MeasuredTask` of a fitted lift with its box path (see the module text)."""
+def measured_task(motion: Motion, box_size_m=None) -> MeasuredTask:
+    """The :class:`MeasuredTask` of a fitted lift with its box path (see the module text);
+    ``box_size_m`` the measured box (depth along the lift, width between the hands, height;
+    m), or None to guess it from the data."""
     if motion.load is None or motion.load.p_WLoad is None:
         raise InputError("--box-trajectory", "the motion has no box path", "a box trajectory CSV")
     t = motion.time_s
@@ -76,25 +84,49 @@ def measured_task(motion: Motion) -> MeasuredTask:
     yaw = float(np.arctan2(fwd[1], fwd[0]))
     origin = np.array([heel[0], heel[1], 0.0])
     start, end = _to_task(p_box[i0], origin, yaw), _to_task(p_box[i1], origin, yaw)
-    # The box rests at lift-off: the measured box centre height before lift-off gives its height.
-    height = 2.0 * float(_to_task(p_box[0], origin, yaw)[2])
+    # The box rests before lift-off: there the tracked point's height is its height above the box's bottom.
+    rest_z = float(_to_task(p_box[0], origin, yaw)[2])
     grips = {s: _to_task(P[f"grip_{s}"][i0], origin, yaw) for s in ("r", "l")}
     # The hands hold the box's sides: its lateral centre is between them (a sagittal box file has no y).
     dy = 0.5 * (grips["r"][1] + grips["l"][1]) - start[1]
     start, end = start + [0.0, dy, 0.0], end + [0.0, dy, 0.0]
     grips = {k: g - start for k, g in grips.items()}
     width = float(grips["l"][1] - grips["r"][1])
-    if not (0.05 <= height <= 1.0 and 0.1 <= width <= 1.0):
-        raise InputError("box_trajectory", f"box {width:.3f} m between the hands and {height:.3f} m high at lift-off",
-                         "a box held at its sides, resting on the floor before lift-off")
-    size = np.array([DEFAULT_BOX_DEPTH_M, width, height])
+    if box_size_m is None:
+        height = 2.0 * rest_z
+        if not (0.05 <= height <= 1.0 and 0.1 <= width <= 1.0):
+            raise InputError("box_trajectory", f"box {width:.3f} m between the hands and {height:.3f} m high at "
+                             "lift-off", "a box held at its sides, resting on the floor before lift-off")
+        size = np.array([DEFAULT_BOX_DEPTH_M, width, height])
+    else:
+        size = np.asarray(box_size_m, float)
+        if not 0.0 < rest_z < size[2]:
+            raise InputError("--box-size-m", f"height {size[2]:g} m, but the tracked box point rests {rest_z:.3f} m "
+                             "above the floor", f"a height above {max(rest_z, 0.0):.3f} m, the point inside the box")
+        # Upright box (the msm2017 box turns by 2 deg at most): the centre is straight above the point.
+        lift_centre = np.array([0.0, 0.0, 0.5 * size[2] - rest_z])
+        start, end, grips = start + lift_centre, end + lift_centre, {k: g - lift_centre for k, g in grips.items()}
     half = 0.5 * size + HANDLE_OUTSIDE_BOX_M - 1e-4
+    if box_size_m is not None:
+        outside = {k: g for k, g in grips.items() if np.any(np.abs(g) > half)}
+        if outside:
+            k, g = next(iter(outside.items()))
+            raise InputError("--box-size-m", f"the fitted {k} grip at lift-off is at {np.round(g, 3).tolist()} m from "
+                             f"the centre of a {' x '.join(f'{x:g}' for x in size)} m box",
+                             f"a box the hands hold: grips within {HANDLE_OUTSIDE_BOX_M:g} m of its faces")
     handles = {s: np.clip(g, -half, half) for s, g in grips.items()}
     q = dict(zip(CSV_POSITION_COLUMNS, motion.columns[i0].astype(float)))
     pel = _to_task(np.array([q["pelvis_x"], q["pelvis_y"], q["pelvis_z"]]), origin, yaw)
     q.update(pelvis_x=float(pel[0]), pelvis_y=float(pel[1]), pelvis_z=float(pel[2]),
              pelvis_yaw=float(q["pelvis_yaw"] - yaw))
-    return MeasuredTask((t0, t1), (i0, i1), start, end, size, handles["r"], handles["l"], q, origin, yaw)
+    return MeasuredTask((t0, t1), (i0, i1), start, end, size, handles["r"], handles["l"], q, origin, yaw,
+                        box_size_measured=box_size_m is not None)
+
+
+_BOX_SIZE_MEASURED = """# The measured box (depth, width, height), its centre half its height above its bottom, which rests
+# where the tracked box point's height says before lift-off."""
+_BOX_SIZE_GUESSED = f"""# Not measured, guessed: width between the fitted grips, height twice the tracked point's rest height
+# (the point taken for the centre), the default task's depth ({DEFAULT_BOX_DEPTH_M} m)."""
 
 
 def task_toml(m: MeasuredTask, motion: Motion, load_mass_kg: float, name: str) -> str:
@@ -128,8 +160,7 @@ table = "{motion.body.table.value}"
 [load]
 mass = {load_mass_kg:g}
 unit = "kg"
-# Width between the fitted grips and height twice the resting centre height, from the data; the depth
-# is not measured: the default task's {DEFAULT_BOX_DEPTH_M} m.
+{_BOX_SIZE_MEASURED if m.box_size_measured else _BOX_SIZE_GUESSED}
 size_m = {v(m.box_size_m)}
 # The fitted grip points (hand centres of mass) at lift-off relative to the box centre.
 p_BoxHandleR = {v(m.p_BoxHandleR)}

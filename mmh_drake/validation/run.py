@@ -78,16 +78,19 @@ class ValidationResult:
 
 def validate_trial(trial, static, subject: Subject, load_mass_kg: float, box_trajectory,
                    grf: GroundReaction | None = None, marker_set=DEFAULT_MARKER_SET,
-                   method: Method = Method.FRAME_IK, urdf_path: str | Path | None = None) -> ValidationResult:
+                   method: Method = Method.FRAME_IK, urdf_path: str | Path | None = None,
+                   box_size_m=None) -> ValidationResult:
     """Fit ``trial`` (C3D/TRC) on the model scaled to ``static``, simulate the task it defines
     with ``method`` on that model and compare. ``grf`` are the measured plates in the lab's
     frame and clock (as read by :func:`mmh_drake.io.grf_files.read_grf_csv`); ``urdf_path``
-    where the fitted model will be written (recorded in its provenance)."""
+    where the fitted model will be written (recorded in its provenance); ``box_size_m`` the
+    measured box (depth, width, height; m), or None to guess it
+    (:func:`~mmh_drake.measured.validation_task.measured_task`)."""
     fit = fit_markers(trial, static, subject, marker_set=marker_set, box_trajectory=box_trajectory,
                       load_mass_kg=load_mass_kg, urdf_path=urdf_path)
     measured = fit.motion
     notes = list(fit.notes)
-    mt = measured_task(measured)
+    mt = measured_task(measured, box_size_m)
     if method is Method.TRAJOPT:
         mt = sagittal_task(mt)  # trajopt handles symmetric lifts so far
     name = f"{measured.label}_measured"

@@ -472,3 +472,34 @@ def test_free_stance_solves_with_the_feet_where_the_optimizer_put_them(solved_fr
     np.testing.assert_allclose(feet[0], standing + [result.stance_offset_m, 0.0, 0.0], atol=1e-3)
     assert result.summary()["stance_offset_m"] == result.stance_offset_m
     assert sim.summary()["stance_offset_m"] == result.stance_offset_m and sim.summary()["free_stance"]
+
+
+def test_a_failure_within_strength_says_it_is_not_strength():
+    """A box held where the thighs are fails on the clearance, and with the strength limits
+    lifted it still fails there: the check does not blame strength for geometry."""
+    from mmh_drake.tasks.variants import vary_task
+    from mmh_drake.trajopt.result import STRENGTH_LIFTED_FRACTION
+    from mmh_drake.trajopt.solve import solve_trajopt
+    task = vary_task(load_task("default"), end_box_position_m=(0.12, 0.0, 1.0))
+    result = solve_trajopt(task, frames=20)
+    assert not result.success and result.strength_check is not None
+    check = result.strength_check
+    assert not check.solved and check.violated and check.violated[0][1].startswith("clearance:")
+    assert "not for strength" in result.describe_failure()
+    summary = result.summary()["strength_check"]
+    assert summary["solved_with_strength_lifted"] is False and STRENGTH_LIFTED_FRACTION > 1.0
+
+
+def test_a_failure_beyond_strength_says_so():
+    """Subject 1 (1.62 m, 45 kg) cannot set the 20 lb box on the platform within its strength:
+    the solve fails (the end grip short). Solved again with the strength limits lifted, it
+    holds every row, and that motion needs more than the program's share of strength at some
+    joint, as it must: a motion within it would have been feasible for the first solve."""
+    from mmh_drake.trajopt.solve import solve_trajopt
+    task = load_task("lift_slow_20lb", subject_override=1)
+    result = solve_trajopt(task, frames=20)
+    assert not result.success and result.strength_check is not None and result.strength_check.solved
+    assert max(result.strength_check.peak_torque_ratio.values()) > result.options.strength_fraction
+    assert result.summary()["strength_check"]["solved_with_strength_lifted"] is True
+    assert "with the strength limits lifted it solves: the task needs more than this subject's strength" \
+        in result.describe_failure()

@@ -46,6 +46,43 @@ class KnotReport:
         return not self.violated
 
 
+#: How far a failed solve's strength limits are lifted to see whether strength is what fails it
+#: (times the table's strength; far above any human need, finite for the rows' scaling).
+STRENGTH_LIFTED_FRACTION = 10.0
+
+
+@dataclass(frozen=True)
+class StrengthCheck:
+    """A failed solve solved again from the same warm start with the strength limits lifted
+    (to :data:`STRENGTH_LIFTED_FRACTION` x strength): ``solved`` whether every row then holds;
+    ``peak_torque_ratio`` {joint: peak |tau| / strength} of that motion by its independent
+    inverse dynamics; ``violated`` its worst rows when it failed too; ``solve_s`` its time.
+
+    Solved, it shows the task is possible for this body only beyond its strength: the motion
+    found is a witness, not the least strength the task needs (the re-solve minimises the
+    same effort cost, not the peak)."""
+
+    solved: bool
+    peak_torque_ratio: dict
+    violated: tuple[tuple[int, str, float], ...]
+    solve_s: float
+
+    def describe(self) -> str:
+        if not self.solved:
+            k, name, amount = self.violated[0] if self.violated else (None, "the solver's verdict", 0.0)
+            where = f", worst {name} at knot {k} by {amount:.3g}" if k is not None else ""
+            return f"it fails with the strength limits lifted too: not for strength{where}"
+        over = sorted(((j, r) for j, r in self.peak_torque_ratio.items() if r > 1.0), key=lambda jr: -jr[1])
+        needs = ", ".join(f"{j.replace('_r_', '_')} {r:.2f}" for j, r in over[:3]) or "no joint above 1.00"
+        return ("with the strength limits lifted it solves: the task needs more than this subject's strength "
+                f"(that motion, x strength: {needs})")
+
+    def summary(self) -> dict:
+        return {"solved_with_strength_lifted": self.solved, "peak_torque_ratio": self.peak_torque_ratio,
+                "violated_knot_rows": [{"knot": k, "constraint": n, "amount": a} for k, n, a in self.violated],
+                "solve_s": self.solve_s}
+
+
 @dataclass(frozen=True, eq=False)
 class TrajoptResult:
     """A solved (or failed) trajectory optimization of one task.
@@ -92,6 +129,9 @@ class TrajoptResult:
     #: they were set to those the motion needs
     #: (:func:`~mmh_drake.trajopt.whole_body_solve.recompute_torques`); 0 for the sagittal one.
     torque_recompute_change: float = 0.0
+    #: A failed symmetric lift solved again with the strength limits lifted (whether strength
+    #: is what fails it); None when solved, or not checked.
+    strength_check: StrengthCheck | None = None
 
     @property
     def knots_used(self) -> int:
@@ -127,9 +167,13 @@ class TrajoptResult:
         if self.success and not self.status.success:
             return head + f"; {FrameOutcome.FEASIBLE_UNCERTIFIED.value}"
         if not v:
-            return head + ("" if self.status.success else "; every knot row holds by the independent check")
+            return head + ("" if self.status.success else "; every knot row holds by the independent check") \
+                + self._strength_note()
         k, name, amount = v[0]
-        return head + f"; {len(v)} knot row(s) violated, worst {name} at knot {k} by {amount:.3g}"
+        return head + f"; {len(v)} knot row(s) violated, worst {name} at knot {k} by {amount:.3g}" + self._strength_note()
+
+    def _strength_note(self) -> str:
+        return "" if self.strength_check is None else f"; {self.strength_check.describe()}"
 
     def describe(self, worst: int = 3) -> str:
         """One line for the console: solved (or failed) in how long, at how many knots, the
@@ -147,7 +191,8 @@ class TrajoptResult:
         rows = "; ".join(f"{n} at knot {k} (t = {self.knots[k].time_s:.2f} s) by {a:.3g}"
                          for k, n, a in self.violated[:worst])
         return (f"trajopt: FAILED after {self.solve_s:.1f} s ({self.status.describe()}), {tail}; "
-                + (f"{len(self.violated)} knot row(s) violated, worst: {rows}" if rows else "no knot row violated"))
+                + (f"{len(self.violated)} knot row(s) violated, worst: {rows}" if rows else "no knot row violated")
+                + self._strength_note())
 
     def summary(self) -> dict:
         """The trajopt numbers of ``summary.json``."""
@@ -161,4 +206,5 @@ class TrajoptResult:
                 "peak_torque_ratio": self.peak_torque_ratio, "initial_grip_offset_m": self.initial_grip_offset_m,
                 "free_stance": self.options.free_stance, "stance_offset_m": self.stance_offset_m,
                 "violated_knot_rows": [{"knot": k, "constraint": n, "amount": a} for k, n, a in self.violated],
-                "torque_recompute_change": self.torque_recompute_change}
+                "torque_recompute_change": self.torque_recompute_change,
+                "strength_check": None if self.strength_check is None else self.strength_check.summary()}

@@ -13,6 +13,7 @@ which also covers the frames between knots.
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 
 import numpy as np
 from pydrake.solvers import IpoptSolver, SnoptSolver, SolverOptions
@@ -26,7 +27,7 @@ from ..tasks.schema import Task
 from .dynamics import TORQUE_JOINTS
 from .problem import SagittalLiftProblem, TrajoptOptions, check_symmetric_lift, is_symmetric_lift
 from .restarts import solve_with_restarts
-from .result import KnotReport, TrajoptResult, TrajoptSolver
+from .result import STRENGTH_LIFTED_FRACTION, KnotReport, StrengthCheck, TrajoptResult, TrajoptSolver
 from ..body.strength import peak_torque_ratios
 from .simulation_result import simulation_result  # noqa: F401 (the public entry point, with solve_trajopt)
 from .warm_start import warm_start_motion
@@ -40,7 +41,7 @@ ROW_TOL = {"torque": 1e-5, "ground": 1e-5, "grip_r": 1e-5, "clearance": 1e-4}
 def solve_trajopt(task: Task, options: TrajoptOptions = TrajoptOptions(), solver: TrajoptSolver = TrajoptSolver.SNOPT,
                   frames: int | None = None, max_iterations: int = 500, optimality_tolerance: float = 1e-4,
                   restarts: int = 2, body=None, initial_posture: dict | None = None,
-                  initial_stance_m: float = 0.0) -> TrajoptResult:
+                  initial_stance_m: float = 0.0, check_strength: bool = True) -> TrajoptResult:
     """Trajectory optimization of symmetric lift ``task``; the motion is sampled at
     ``frames`` (default the task's). ``initial_posture`` ({CSV column: value}, missing
     columns 0) fixes the first knot to its sagittal part (both sides' mean; the pelvis
@@ -53,7 +54,13 @@ def solve_trajopt(task: Task, options: TrajoptOptions = TrajoptOptions(), solver
     A symmetric lift is solved in its sagittal reduced coordinates
     (:class:`~mmh_drake.trajopt.problem.SagittalLiftProblem`); any other lift (a twist, a
     box off the midline) by the whole-body problem
-    (:func:`mmh_drake.trajopt.whole_body_solve.solve_whole_body`)."""
+    (:func:`mmh_drake.trajopt.whole_body_solve.solve_whole_body`).
+
+    The strength limits are variable bounds, which no violated row can name. So, with
+    ``check_strength``, a symmetric lift that fails is solved again from the same warm start
+    with them lifted (:class:`~mmh_drake.trajopt.result.StrengthCheck`, in the result's
+    ``strength_check``): solved then, the task needs more than this subject's strength. Not
+    for the whole-body problem, whose solve takes minutes."""
     if task.walks:
         raise InputError("task", f"{task.name} is a {task.kind} task (it walks)",
                          "a lift or twist; mmh_drake.trajopt.walking.solve_walking_trajopt for step and carry tasks")
@@ -61,7 +68,23 @@ def solve_trajopt(task: Task, options: TrajoptOptions = TrajoptOptions(), solver
         return solve_whole_body(task, options, frames=frames, restarts=restarts, body=body,
                                 initial_posture=initial_posture)
     check_symmetric_lift(task)
-    warm, warm_s, initial = warm_start_motion(task, body, initial_posture)
+    warm_start = warm_start_motion(task, body, initial_posture)
+    result = _solve_sagittal(task, options, solver, frames, max_iterations, optimality_tolerance, restarts,
+                             warm_start, initial_stance_m)
+    if result.success or not check_strength:
+        return result
+    lifted = _solve_sagittal(task, replace(options, strength_fraction=STRENGTH_LIFTED_FRACTION), solver, frames,
+                             max_iterations, optimality_tolerance, restarts, warm_start, initial_stance_m)
+    check = StrengthCheck(lifted.success, lifted.peak_torque_ratio, tuple(lifted.violated[:3]), lifted.solve_s)
+    return replace(result, strength_check=check)
+
+
+def _solve_sagittal(task: Task, options: TrajoptOptions, solver: TrajoptSolver, frames: int | None,
+                    max_iterations: int, optimality_tolerance: float, restarts: int, warm_start,
+                    initial_stance_m: float) -> TrajoptResult:
+    """:func:`solve_trajopt` of a symmetric lift from ``warm_start`` (what
+    :func:`~mmh_drake.trajopt.warm_start.warm_start_motion` returns)."""
+    warm, warm_s, initial = warm_start
     t0 = time.perf_counter()
     problem = SagittalLiftProblem(task, options, body=warm.motion.body, initial_columns=initial)
     z0 = problem.basis.fit(warm.time_s, problem.coordinates.reduce(warm.q_columns))

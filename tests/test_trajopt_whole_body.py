@@ -23,7 +23,7 @@ from mmh_drake.trajopt.problem import TrajoptOptions
 from mmh_drake.trajopt.simulation_result import simulation_result
 from mmh_drake.trajopt.solve import solve_trajopt
 from mmh_drake.trajopt.whole_body import WholeBodyLiftProblem
-from mmh_drake.trajopt.whole_body_solve import ROW_TOL, recompute_torques, warm_start
+from mmh_drake.trajopt.whole_body_solve import ROW_TOL, point_report, recompute_torques, warm_start
 
 from helpers.contact_checks import realizable_by_corners
 
@@ -231,6 +231,35 @@ def test_recomputed_torques_are_the_ones_the_motion_needs_within_strength(twist_
         if np.all(tau_before >= b.lower_bound()) and np.all(tau_before <= b.upper_bound()):
             assert np.all(np.abs(after[6:]) <= np.abs(before[c][6:]) + 1e-12)
     assert np.abs(rows(out, 2)[6:]).max() < 1e-12 and np.abs(rows(out, 4)[6:]).max() > 0.1
+
+
+def test_the_box_yaw_row_is_checked_as_the_handles_displacement(twist_problem):
+    """The start pose's yaw row counts as the displacement it gives the handles (yaw times
+    their horizontal distance from the box's vertical axis, by a rigid rotation of the handle
+    points), held to the box position's 1e-5 m: 2e-5 rad passes, 1e-4 rad does not."""
+    problem, guess = twist_problem
+    load = problem.task.load
+    handles = [np.asarray(p, float) for p in (load.p_BoxHandleR, load.p_BoxHandleL)]
+    small = 1e-6
+    R = Rotation.from_euler("z", small).as_matrix()
+    radius = max(np.linalg.norm(R @ p - p) for p in handles) / small
+    binding = problem.bindings["box_start"]
+    ev = binding.evaluator()
+    values = ev.Eval(guess[problem.prog.FindDecisionVariableIndices(binding.variables())])
+    lower, upper = ev.lower_bound().copy(), ev.upper_bound().copy()
+    try:
+        for yaw_off, violated in ((2e-5, False), (1e-4, True)):
+            target = values - [0.0, 0.0, 0.0, yaw_off]  # the rows exactly held but the yaw's
+            ev.UpdateLowerBound(target)
+            ev.UpdateUpperBound(target)
+            rows = dict(point_report(problem, 0, guess).violated)
+            assert ("box_start[3]" in rows) is violated
+            if violated:
+                assert rows["box_start[3]"] == pytest.approx(yaw_off * radius, rel=1e-5)
+                assert yaw_off * radius > ROW_TOL["box"] > 2e-5 * radius
+    finally:
+        ev.UpdateLowerBound(lower)
+        ev.UpdateUpperBound(upper)
 
 
 #: Knots of the suite's whole-body solve: 8, not the default 12, which takes a core for 5 to

@@ -30,7 +30,7 @@ from .whole_body import WholeBodyLiftProblem
 #: at a 200 N m joint), grips in m, the shoulder law in rad, the closed leg's joint ranges in
 #: rad and its reach cosine (1e-5 of it: 2 um at the hip-ankle distance), clearances in m, the
 #: ground cone in body weights, the points' ties to the spline (rad, rad/s, rad/s^2) and the
-#: box's start and end poses (m, rad).
+#: box's start and end poses (m; the yaw row as the handles' displacement it makes, m).
 ROW_TOL = {"dynamics": 1e-4, "grips": 1e-5, "leg": 1e-5, "donders": 1e-5, "listing": 1e-5, "clearance": 1e-4,
            "ground": 1e-5, "spline": 1e-5, "box": 1e-5}
 
@@ -145,6 +145,11 @@ def solve_whole_body(task: Task, options: TrajoptOptions = TrajoptOptions(), fra
                          v_columns, "whole-body", kin, torque_recompute_change=torque_change)
 
 
+def _handle_radius_m(task) -> float:
+    """The handles' largest horizontal distance from the box's vertical axis (m)."""
+    return float(max(np.hypot(*np.asarray(p, float)[:2]) for p in (task.load.p_BoxHandleR, task.load.p_BoxHandleL)))
+
+
 def point_report(problem: WholeBodyLiftProblem, c: int, x: np.ndarray) -> KnotReport:
     """Every constraint of dynamics point c (a knot when c is even) at the solution ``x``
     (all variables) against its bounds, by evaluating the bindings again."""
@@ -160,6 +165,10 @@ def point_report(problem: WholeBodyLiftProblem, c: int, x: np.ndarray) -> KnotRe
         values = ev.Eval(x[prog.FindDecisionVariableIndices(binding.variables())])
         excess = np.maximum(ev.lower_bound() - values, values - ev.upper_bound())
         kind = name.split("_")[0].split(".")[0]
+        if name in own:
+            # The box's yaw row as the handles' displacement (m), held to the same 1e-5 m as
+            # the box's position: yaw times the handles' largest distance from its vertical axis.
+            excess = excess * np.array([1.0, 1.0, 1.0, _handle_radius_m(problem.task)])
         name = name if name in own else name.removesuffix(suffix)
         tol = ROW_TOL.get(kind, 1e-5)
         worst = int(np.argmax(excess))

@@ -103,7 +103,7 @@ def measured_task(motion: Motion, box_size_m=None) -> MeasuredTask:
         if not 0.0 < rest_z < size[2]:
             raise InputError("--box-size-m", f"height {size[2]:g} m, but the tracked box point rests {rest_z:.3f} m "
                              "above the floor", f"a height above {max(rest_z, 0.0):.3f} m, the point inside the box")
-        # Upright box (the msm2017 box turns by 2 deg at most): the centre is straight above the point.
+        # The box taken upright: its centre straight above the point.
         lift_centre = np.array([0.0, 0.0, 0.5 * size[2] - rest_z])
         start, end, grips = start + lift_centre, end + lift_centre, {k: g - lift_centre for k, g in grips.items()}
     half = 0.5 * size + HANDLE_OUTSIDE_BOX_M - 1e-4

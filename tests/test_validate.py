@@ -116,6 +116,8 @@ def test_without_a_measured_box_its_size_is_guessed_and_said(validated):
     assert given.end_box_m - guessed.end_box_m == pytest.approx([0, 0, lift], abs=1e-12)
     text = (validated / "task.toml").read_text()
     assert "# The measured box" in text and "guessed" not in text
+    notes = json.loads((validated / "validation.json").read_text())["notes"]
+    assert not any("box size not given" in n for n in notes)
 
 
 @pytest.mark.parametrize("size, says", [(("0.25", "0.25", "0.05"), "rests 0.118 m above the floor"),

@@ -91,6 +91,9 @@ def validate_trial(trial, static, subject: Subject, load_mass_kg: float, box_tra
     measured = fit.motion
     notes = list(fit.notes)
     mt = measured_task(measured, box_size_m)
+    if box_size_m is None:
+        notes.append(f"box size not given (--box-size-m): guessed {' x '.join(f'{x:.3f}' for x in mt.box_size_m)} m "
+                     "(the default task's depth); the clearance keeps the body from its back face")
     if method is Method.TRAJOPT:
         mt = sagittal_task(mt)  # trajopt handles symmetric lifts so far
     name = f"{measured.label}_measured"

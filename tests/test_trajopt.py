@@ -273,6 +273,30 @@ def test_solved_lift_needs_a_cop_inside_the_feet_by_the_projects_own_inverse_dyn
         assert ratio <= 1.0, joint
 
 
+def test_the_dense_check_is_the_motions_own_dynamics(solved, task):
+    """The dense check differentiates the solved spline densely with a cut-off above its content:
+    at the knots its needed CoP (the project's inverse dynamics of the whole plant) is the
+    program's own (the reduced dynamics the solver held) to 0.1 mm, two computations of one
+    quantity (the written kinetics' 6 Hz smoothing is about 1 mm off there); and by it the lift
+    meets the acceptance at every sample: CoP >= 10 mm inside the feet, every torque within
+    strength."""
+    from mmh_drake.dynamics.analyze import analyze_motion
+    from mmh_drake.trajopt.dense_check import DENSE_CUTOFF_HZ
+    from mmh_drake.trajopt.solve import sample_motion
+    result, _ = solved
+    dense = result.dense
+    assert dense is not None and dense.frames >= 200
+    assert dense.min_cop_support_margin_m >= 0.01
+    assert max(dense.peak_torque_ratio.values()) <= 1.0
+    per_interval = 20
+    problem = SagittalLiftProblem(task, result.options, body=result.motion.body)
+    motion = sample_motion(problem, result.z, (TEST_KNOTS - 1) * per_interval + 1)
+    cop = analyze_motion(motion, cutoff_hz=DENSE_CUTOFF_HZ).table["cop_support_margin_m"].to_numpy()
+    inner = range(1, TEST_KNOTS - 1)  # the smoothing spline's natural ends zero the accelerations there
+    np.testing.assert_allclose(cop[[k * per_interval for k in inner]],
+                               [result.knots[k].cop_margin_m for k in inner], atol=1e-4)
+
+
 def test_solved_lift_moves_the_box_from_rest_to_rest_between_its_poses_with_the_grips_and_feet_held(solved, task):
     result, sim = solved
     p = result.motion.load.p_WLoad

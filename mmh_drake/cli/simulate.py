@@ -122,6 +122,14 @@ def _trajopt(task, args, posture):
                "points only" if task.walks else f"the program holds {fraction:.2f} at its points only")
         print(f"mmh-drake simulate: warning: the motion needs {worst} at {over[worst]:.2f} of its strength "
               f"({len(over)} joint(s) above strength; {why})", file=sys.stderr)
+    dense = None if task.walks else trajopt.dense  # a walk's motion is per-frame IK frames, not a spline
+    if dense is not None:
+        dense_over = {j: r for j, r in dense.peak_torque_ratio.items() if r >= 1.005}
+        if dense.min_cop_support_margin_m < 0.0 or dense_over:
+            j = dense.worst_joint
+            print(f"mmh-drake simulate: warning: {dense.describe()}: between its points the motion "
+                  + ("needs the centre of pressure outside the feet" if dense.min_cop_support_margin_m < 0.0 else
+                     f"needs {j} at {dense.peak_torque_ratio[j]:.2f} of its strength"), file=sys.stderr)
     return result
 
 

@@ -13,6 +13,7 @@ from ..ik.solvers import SolverStatus
 from ..motion.motion import Motion
 from ..simulation.simulate import SimulationResult
 from ..tasks.schema import Task
+from .dense_check import DenseCheck
 from .problem import TrajoptOptions
 
 
@@ -132,6 +133,11 @@ class TrajoptResult:
     #: A failed symmetric lift solved again with the strength limits lifted (whether strength
     #: is what fails it); None when solved, or not checked.
     strength_check: StrengthCheck | None = None
+    #: The CoP margin and peak torque/strength of the solved spline by its own accelerations,
+    #: densely sampled (:mod:`~mmh_drake.trajopt.dense_check`): the motion as the body must
+    #: perform it. ``min_cop_support_margin_m`` and ``peak_torque_ratio`` above are those of
+    #: ``motion``'s frames with the kinetics' 6 Hz smoothing, as written with the motion.
+    dense: DenseCheck | None = None
 
     @property
     def knots_used(self) -> int:
@@ -185,6 +191,8 @@ class TrajoptResult:
         tail = (f"{self.knots_used} knots ({self.formulation}), {self.attempts} solve(s){stance}; "
                 f"min CoP margin {self.min_cop_support_margin_m:.3f} m, "
                 f"peak torque/strength {self.peak_torque_ratio[peak]:.2f} ({peak.replace('_r_', '_')})")
+        if self.dense is not None:
+            tail += f"; {self.dense.describe()}"
         if self.success:
             note = "" if self.status.success else f" ({FrameOutcome.FEASIBLE_UNCERTIFIED.value})"
             return f"trajopt: solved in {self.solve_s:.1f} s{note}, {tail}"
@@ -207,4 +215,5 @@ class TrajoptResult:
                 "free_stance": self.options.free_stance, "stance_offset_m": self.stance_offset_m,
                 "violated_knot_rows": [{"knot": k, "constraint": n, "amount": a} for k, n, a in self.violated],
                 "torque_recompute_change": self.torque_recompute_change,
-                "strength_check": None if self.strength_check is None else self.strength_check.summary()}
+                "strength_check": None if self.strength_check is None else self.strength_check.summary(),
+                "dense_check": None if self.dense is None else self.dense.summary()}

@@ -24,6 +24,7 @@ from ..errors import InputError, SolverError
 from ..ik.solvers import SolverStatus
 from ..motion.motion import LoadPath, Motion, MotionSource
 from ..tasks.schema import Task
+from .dense_check import DENSE_FRAMES, dense_check
 from .dynamics import TORQUE_JOINTS
 from .problem import SagittalLiftProblem, TrajoptOptions, check_symmetric_lift, is_symmetric_lift
 from .restarts import solve_with_restarts
@@ -114,9 +115,10 @@ def _solve_sagittal(task: Task, options: TrajoptOptions, solver: TrajoptSolver, 
     B0, B1, _ = problem.basis.matrices(t)
     Z = z.reshape(problem.basis.free, -1)
     v_columns = problem.coordinates.velocities(B0 @ Z, B1 @ Z)
+    dense = dense_check(sample_motion(problem, z, DENSE_FRAMES, stance), problem.strengths)
     return TrajoptResult(task, options, solver, motion, SolverStatus.of(result), knots, costs, solve_s, build_s, warm_s,
                          problem.evaluations, z, float(np.nanmin(tau["cop_support_margin_m"])), peak, warm, attempts,
-                         offset, stance, v_columns, kinetics=kin)
+                         offset, stance, v_columns, kinetics=kin, dense=dense)
 
 
 def knot_report(problem: SagittalLiftProblem, k: int, z, stance_m: float = 0.0) -> KnotReport:

@@ -18,6 +18,7 @@ from ..errors import InputError, SolverError
 from ..ik.solvers import SolverStatus
 from ..motion.motion import LoadPath, Motion, MotionSource
 from ..tasks.schema import Task
+from .dense_check import DENSE_FRAMES, dense_check
 from .problem import TrajoptOptions
 from .restarts import solve_with_restarts
 from ..body.strength import peak_torque_ratios
@@ -139,10 +140,11 @@ def solve_whole_body(task: Task, options: TrajoptOptions = TrajoptOptions(), fra
     costs = {"torque": float(sum(torque)),
              "acceleration": float(problem.bindings["acceleration"].evaluator().Eval(Z.reshape(-1))[0])}
     v_columns = problem.scene.columns.to_columns(qd)
+    dense = dense_check(sample_motion(problem, Z, DENSE_FRAMES)[0], problem.strengths)
     return TrajoptResult(task, options, TrajoptSolver.SNOPT, motion, SolverStatus.of(result), reports, costs,
                          solve_s, build_s, warm_s, problem.evaluations, Z,
                          float(np.nanmin(kin.table["cop_support_margin_m"])), peak, warm, attempts, None, 0.0,
-                         v_columns, "whole-body", kin, torque_recompute_change=torque_change)
+                         v_columns, "whole-body", kin, torque_recompute_change=torque_change, dense=dense)
 
 
 def _handle_radius_m(task) -> float:

@@ -1,0 +1,58 @@
+"""Balance and strength of a trajectory-optimization motion by its own accelerations.
+
+The kinetics written with a motion (:func:`~mmh_drake.dynamics.analyze.analyze_motion`) smooth
+its joint angles at 6 Hz, as for measured markers, so that simulated and measured loads are
+processed alike. That smoothing also lowers the accelerations of a spline motion, whose
+positions are exact and whose accelerations are what the body must produce. The check here
+samples the solved spline densely (:data:`DENSE_FRAMES`) and differentiates it with a cut-off
+far above its content (:data:`DENSE_CUTOFF_HZ`): the needed centre of pressure and the peak
+torque / strength of the motion as performed, between the program's points included.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..body.strength import peak_torque_ratios
+from ..dynamics.analyze import analyze_motion
+from ..motion.motion import Motion
+
+#: Frames of the dense sample (over the whole motion): about 150 per second for a 2.5 s twist.
+DENSE_FRAMES = 400
+#: Smoothing cut-off (Hz) of the dense check: the smoothing spline then follows the samples
+#: (its response is 1 / (1 + (f / f_c)^4)), so the derivatives are the spline motion's own.
+DENSE_CUTOFF_HZ = 100.0
+
+
+@dataclass(frozen=True)
+class DenseCheck:
+    """The motion's needed CoP margin (m, inside the feet positive) and peak |tau| / strength
+    per joint, by inverse dynamics of ``frames`` samples differentiated at ``cutoff_hz``."""
+
+    min_cop_support_margin_m: float
+    peak_torque_ratio: dict
+    frames: int
+    cutoff_hz: float
+
+    @property
+    def worst_joint(self) -> str:
+        return max(self.peak_torque_ratio, key=self.peak_torque_ratio.get)
+
+    def describe(self) -> str:
+        j = self.worst_joint
+        return (f"by its own accelerations ({self.frames} samples): min CoP margin {self.min_cop_support_margin_m:.3f} m, "
+                f"peak torque/strength {self.peak_torque_ratio[j]:.2f} ({j.replace('_r_', '_')})")
+
+    def summary(self) -> dict:
+        return {"min_cop_support_margin_m": self.min_cop_support_margin_m, "peak_torque_ratio": self.peak_torque_ratio,
+                "frames": self.frames, "cutoff_hz": self.cutoff_hz}
+
+
+def dense_check(dense_motion: Motion, strengths) -> DenseCheck:
+    """:class:`DenseCheck` of ``dense_motion`` (the solved spline sampled at
+    :data:`DENSE_FRAMES`), torque ratios against ``strengths`` (:class:`JointStrength`)."""
+    kin = analyze_motion(dense_motion, cutoff_hz=DENSE_CUTOFF_HZ)
+    return DenseCheck(float(np.nanmin(kin.table["cop_support_margin_m"])), peak_torque_ratios(kin.table, strengths),
+                      dense_motion.frames, DENSE_CUTOFF_HZ)

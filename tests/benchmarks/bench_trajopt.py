@@ -87,7 +87,11 @@ def sweep_row(name: str, subject: int, knots: int, solver: TrajoptSolver, free_s
     return {"task": name, "subject": subject, "success": r.success, "verdict": r.status.describe(),
             "formulation": r.formulation, "total_s": total_s, "min_cop_support_margin_m": r.min_cop_support_margin_m,
             "max_torque_ratio": r.peak_torque_ratio[worst], "max_torque_joint": worst, "frames_failed": frames_failed,
-            "stance_offset_m": r.stance_offset_m, "violated": r.violated[:3], **kinetics_figures(r.motion)}
+            "stance_offset_m": r.stance_offset_m, "violated": r.violated[:3],
+            "dense_min_cop_support_margin_m": r.dense.min_cop_support_margin_m,
+            "dense_max_torque_ratio": max(r.dense.peak_torque_ratio.values()), "dense_max_torque_joint": r.dense.worst_joint,
+            "strength_check": None if r.strength_check is None else r.strength_check.describe(),
+            **kinetics_figures(r.motion)}
 
 
 def main(argv=None) -> int:
@@ -105,16 +109,18 @@ def main(argv=None) -> int:
         tasks = args.tasks
         rows = []
         print(f"{'task':16s} {'subj':>4s} {'solved':>6s} {'CoP m':>7s} {'max t/S':>7s} {'joint':>22s} "
+              f"{'dense CoP':>9s} {'dense t/S':>9s} "
               f"{'bad fr':>6s} {'L5S1 Nm':>8s} {'comp N':>7s} {'stance m':>8s} {'s':>6s}  verdict")
         for name in tasks:
             for sid in args.subjects:
                 r = sweep_row(name, sid, args.knots[0], solver, args.free_stance, args.whole_body_knots)
                 rows.append(r)
                 print(f"{name:16s} {sid:4d} {str(r['success']):>6s} {r['min_cop_support_margin_m']:7.3f} "
-                      f"{r['max_torque_ratio']:7.2f} {r['max_torque_joint']:>22s} {r['frames_failed']:6d} "
+                      f"{r['max_torque_ratio']:7.2f} {r['max_torque_joint']:>22s} "
+                      f"{r['dense_min_cop_support_margin_m']:9.3f} {r['dense_max_torque_ratio']:9.2f} {r['frames_failed']:6d} "
                       f"{r['l5s1_moment_peak_Nm']:8.1f} {r['l5s1_compression_peak_N']:7.0f} {r['stance_offset_m']:+8.3f} "
                       f"{r['total_s']:6.1f}  {r['verdict']}"
-                      + ("" if r["success"] else f" {r['violated']}"), flush=True)
+                      + ("" if r["success"] else f" {r['violated']} {r['strength_check'] or ''}"), flush=True)
         certified = sum(r["success"] and "INFO" not in r["verdict"] for r in rows)
         print(f"solved {sum(r['success'] for r in rows)}/{len(rows)} ({certified} certified optimal by the solver, "
               "the others accepted feasible by the independent check)")

@@ -452,10 +452,10 @@ def solved_free_stance():
     return task, result, simulation_result(result)
 
 
-@pytest.mark.xfail(strict=True, reason="measured: with the feet fixed over the whole lift the toes reach the box on "
-                   "the floor at +0.044-0.052 m, and from there the 1.62 m / 45 kg subject cannot both pick up and "
-                   "set down (SNOPT INFO 13: end grip x short by 56-69 mm, start grip z by 7-13 mm; without the "
-                   "foot-box rows +0.13 m and the pickup is 31 mm short). Needs a step during the lift.")
+@pytest.mark.xfail(strict=True, reason="measured: the 1.62 m / 45 kg subject cannot do this lift within the "
+                   "table's strength wherever the feet stand (SNOPT INFO 13, end grip short); with the strength "
+                   "limits lifted the same free-stance program solves, needing 1.34 x the lumbar and 1.16 x the "
+                   "shoulder strength (the result's strength_check)")
 def test_free_stance_solves_subject_1_on_default():
     from mmh_drake.trajopt.solve import TrajoptSolver, solve_trajopt
     task = load_task("default", subject_override=1)

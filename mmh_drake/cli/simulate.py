@@ -92,6 +92,11 @@ def run(args) -> int:
     return 0
 
 
+#: Peak torque / strength from which a trajopt motion is warned to be above strength: a split
+#: kept within strength by its QP may end a hair above 1.00, which is not "above".
+ABOVE_STRENGTH_RATIO = 1.005
+
+
 def _trajopt(task, args, posture):
     """The trajectory optimization's SimulationResult; a failed solve stops the run unless
     ``--keep-going`` (its frames are then marked like failed IK frames)."""
@@ -111,9 +116,8 @@ def _trajopt(task, args, posture):
             raise SolverError(trajopt.describe_failure())
         result = simulation_result(trajopt)
     print(trajopt.describe())
-    # The program bounds torques at its points only; the kinetics see every frame. 1.005: a
-    # split kept within strength by its QP may end a hair above 1.00, which is not "above".
-    over = {j: r for j, r in trajopt.peak_torque_ratio.items() if r >= 1.005}
+    # The program bounds torques at its points only; the kinetics see every frame.
+    over = {j: r for j, r in trajopt.peak_torque_ratio.items() if r >= ABOVE_STRENGTH_RATIO}
     if over:
         worst = max(over, key=over.get)
         fraction = trajopt.options.strength_fraction
@@ -124,9 +128,8 @@ def _trajopt(task, args, posture):
               f"({len(over)} joint(s) above strength; {why})", file=sys.stderr)
     dense = None if task.walks else trajopt.dense  # a walk's motion is per-frame IK frames, not a spline
     if dense is not None:
-        dense_over = {j: r for j, r in dense.peak_torque_ratio.items() if r >= 1.005}
-        if dense.min_cop_support_margin_m < 0.0 or dense_over:
-            j = dense.worst_joint
+        j = dense.worst_joint
+        if dense.min_cop_support_margin_m < 0.0 or dense.peak_torque_ratio[j] >= ABOVE_STRENGTH_RATIO:
             print(f"mmh-drake simulate: warning: {dense.describe()}: between its points the motion "
                   + ("needs the centre of pressure outside the feet" if dense.min_cop_support_margin_m < 0.0 else
                      f"needs {j} at {dense.peak_torque_ratio[j]:.2f} of its strength"), file=sys.stderr)

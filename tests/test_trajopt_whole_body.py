@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
 from scipy.spatial.transform import Rotation
+from threadpoolctl import threadpool_limits
 
 from mmh_drake.body.joints import JOINT_NAMES
 from mmh_drake.body.strength import joint_strengths
@@ -260,6 +261,23 @@ def test_the_box_yaw_row_is_checked_as_the_handles_displacement(twist_problem):
     finally:
         ev.UpdateLowerBound(lower)
         ev.UpdateUpperBound(upper)
+
+
+@pytest.mark.slow
+def test_a_twist_solves_to_the_same_bits_whatever_the_callers_blas_threads():
+    """The whole-body solve of a twist (6 knots), called once with numpy's BLAS on one thread
+    and once on two: the same spline, to the last bit, and the same number of evaluations.
+    Unpinned, OpenBLAS splits the warm start's least-squares fit by its thread count, which
+    moves the initial guess by rounding and, on this task, SNOPT to another optimum."""
+    task, options = load_task("twist_fast_10lb"), TrajoptOptions(whole_body_knots=6)
+    results = []
+    for threads in (1, 2):
+        with threadpool_limits(limits=threads, user_api="blas"):
+            results.append(solve_trajopt(task, options, frames=20))
+    one, two = results
+    assert one.formulation == "whole-body"
+    assert one.evaluations == two.evaluations
+    assert np.array_equal(one.z, two.z)
 
 
 #: Knots of the suite's whole-body solve: 8, not the default 12, which takes a core for 5 to

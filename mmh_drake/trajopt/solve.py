@@ -27,6 +27,7 @@ from ..tasks.schema import Task
 from .dense_check import DENSE_FRAMES, dense_check
 from .dynamics import TORQUE_JOINTS
 from .problem import SagittalLiftProblem, TrajoptOptions, check_symmetric_lift, is_symmetric_lift
+from .reproducible import one_blas_thread
 from .restarts import solve_with_restarts
 from .result import STRENGTH_LIFTED_FRACTION, KnotReport, StrengthCheck, TrajoptResult, TrajoptSolver
 from ..body.strength import peak_torque_ratios
@@ -39,6 +40,7 @@ from .whole_body_solve import solve_whole_body
 ROW_TOL = {"torque": 1e-5, "ground": 1e-5, "grip_r": 1e-5, "clearance": 1e-4}
 
 
+@one_blas_thread
 def solve_trajopt(task: Task, options: TrajoptOptions = TrajoptOptions(), solver: TrajoptSolver = TrajoptSolver.SNOPT,
                   frames: int | None = None, max_iterations: int = 500, optimality_tolerance: float = 1e-4,
                   restarts: int = 2, body=None, initial_posture: dict | None = None,
@@ -61,7 +63,11 @@ def solve_trajopt(task: Task, options: TrajoptOptions = TrajoptOptions(), solver
     ``check_strength``, a symmetric lift that fails is solved again from the same warm start
     with them lifted (:class:`~mmh_drake.trajopt.result.StrengthCheck`, in the result's
     ``strength_check``): solved then, the task needs more than this subject's strength. Not
-    for the whole-body problem, whose solve takes minutes."""
+    for the whole-body problem, whose solve takes minutes.
+
+    numpy's BLAS runs on one thread meanwhile
+    (:func:`~mmh_drake.trajopt.reproducible.one_blas_thread`), so the outcome does not
+    depend on the machine's cores."""
     if task.walks:
         raise InputError("task", f"{task.name} is a {task.kind} task (it walks)",
                          "a lift or twist; mmh_drake.trajopt.walking.solve_walking_trajopt for step and carry tasks")

@@ -72,6 +72,7 @@ from ..simulation.walking import SampledBoxPath, WalkingSolution, hold_feet_on_w
 from ..tasks.schema import Task
 from .dynamics import TORQUE_JOINTS
 from .problem import TrajoptOptions
+from .reproducible import one_blas_thread
 from .result import TrajoptResult, TrajoptSolver
 from .simulation_result import TrajoptSimulationResult
 from .solve import solve_trajopt
@@ -260,6 +261,7 @@ class WalkingTrajoptResult:
                 "peak_torque_ratio": self.peak_torque_ratio, "failure": self.failure, "phases": phases}
 
 
+@one_blas_thread
 def solve_walking_trajopt(task: Task, options: TrajoptOptions = TrajoptOptions(),
                           solver: TrajoptSolver = TrajoptSolver.SNOPT, frames: int | None = None, body=None,
                           initial_posture: dict | None = None) -> WalkingTrajoptResult:

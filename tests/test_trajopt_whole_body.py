@@ -19,12 +19,13 @@ from mmh_drake.dynamics.contact_cone import FootContact
 from mmh_drake.errors import InputError
 from mmh_drake.trajopt.floating_base import velocities_and_accelerations
 from mmh_drake.trajopt.foot_rooted import FootRootedPositions
+from mmh_drake.trajopt.dense_check import DENSE_CUTOFF_HZ
 from mmh_drake.trajopt.held_box import HeldBox
 from mmh_drake.trajopt.problem import TrajoptOptions
 from mmh_drake.trajopt.simulation_result import simulation_result
 from mmh_drake.trajopt.solve import solve_trajopt
 from mmh_drake.trajopt.whole_body import WholeBodyLiftProblem
-from mmh_drake.trajopt.whole_body_solve import ROW_TOL, point_report, recompute_torques, warm_start
+from mmh_drake.trajopt.whole_body_solve import ROW_TOL, point_report, recompute_torques, sample_motion, warm_start
 
 from helpers.contact_checks import realizable_by_corners
 
@@ -295,6 +296,23 @@ def solved_twist():
     task = load_task("twist_slow_20lb")
     result = solve_trajopt(task, TrajoptOptions(whole_body_knots=SUITE_KNOTS), frames=SUITE_FRAMES)
     return task, result, simulation_result(result)
+
+
+@pytest.mark.slow
+def test_the_dense_check_meets_the_programs_own_ground_wrenches_at_its_points(solved_twist):
+    """Two computations of the needed centre of pressure at each program point: the
+    program's, from its ground-wrench variables, and the dense check's, from inverse
+    dynamics of the sampled spline (differentiated numerically at the dense check's cut-off,
+    the ground wrench split by the kinetics): within 0.1 mm, as on the sagittal knots. The
+    spline is sampled 24 frames per point interval, so every point is a frame (the
+    differentiation's error falls with the step: 6e-4, 9e-5 and 1e-5 m at 6, 12 and 24)."""
+    task, result, _ = solved_twist
+    problem = WholeBodyLiftProblem(task, result.options, body=result.motion.body)
+    per = 24
+    motion, _ = sample_motion(problem, result.z, per * (len(problem.t_points) - 1) + 1)
+    cop = analyze_motion(motion, cutoff_hz=DENSE_CUTOFF_HZ).table["cop_support_margin_m"].to_numpy()
+    program = np.array([k.cop_margin_m for k in result.knots])
+    np.testing.assert_allclose(cop[::per], program, atol=1e-4)
 
 
 @pytest.mark.slow

@@ -8,13 +8,15 @@ import numpy as np
 import pytest
 
 from mmh_drake.body.joints import CSV_POSITION_COLUMNS, JOINT_NAMES
+from mmh_drake.dynamics.analyze import analyze_motion
 from mmh_drake.dynamics.inverse_dynamics import KineticsModel
 from mmh_drake.ik.frame_ik import CLEARANCE_TOL_M
 from mmh_drake.tasks.loader import load_task
+from mmh_drake.trajopt.dense_check import DENSE_CUTOFF_HZ
 from mmh_drake.trajopt.dynamics import TORQUE_JOINTS
 from mmh_drake.trajopt.parametrization import COORDINATE_NAMES, RestSplineBasis, SagittalCoordinates
 from mmh_drake.trajopt.problem import SagittalLiftProblem, TrajoptOptions
-from mmh_drake.trajopt.solve import ROW_TOL
+from mmh_drake.trajopt.solve import ROW_TOL, sample_motion
 from mmh_drake.body.anthropometry import Sex, Subject
 from mmh_drake.body.strength import (STRENGTH_TABLE, JointStrength, Normalisation, Verification, joint_strengths,
                                        peak_torque_ratios, strength_row)
@@ -264,7 +266,6 @@ def test_solved_lift_needs_a_cop_inside_the_feet_by_the_projects_own_inverse_dyn
     """analyze_motion (smoothing differentiator, lever-rule split) of the 50-frame
     resample, independent of the optimizer's own dynamics: CoP >= 10 mm inside the feet
     at every frame (the issue's acceptance), every sagittal torque within strength."""
-    from mmh_drake.dynamics.analyze import analyze_motion
     result, _ = solved
     kin = analyze_motion(result.motion)
     assert kin.table["cop_support_margin_m"].min() >= 0.01
@@ -280,9 +281,6 @@ def test_the_dense_check_is_the_motions_own_dynamics(solved, task):
     quantity (the written kinetics' 6 Hz smoothing is about 1 mm off there); and by it the lift
     meets the acceptance at every sample: CoP >= 10 mm inside the feet, every torque within
     strength."""
-    from mmh_drake.dynamics.analyze import analyze_motion
-    from mmh_drake.trajopt.dense_check import DENSE_CUTOFF_HZ
-    from mmh_drake.trajopt.solve import sample_motion
     result, _ = solved
     dense = result.dense
     assert dense is not None and dense.frames >= 200
@@ -468,7 +466,6 @@ def test_free_stance_solves_with_the_feet_where_the_optimizer_put_them(solved_fr
     polygon and inverse dynamics): CoP >= 10 mm inside the feet, torques within strength;
     grips at the box's start and end poses to 1e-6 m; heels and toes of the written motion
     fixed over the lift within 1 mm, at the task's stance shifted by the chosen offset."""
-    from mmh_drake.dynamics.analyze import analyze_motion
     task, result, sim = solved_free_stance
     assert result.success, result.describe_failure()
     assert all(k.success for k in result.knots)

@@ -14,7 +14,11 @@ BLAS_THREADS = 1
 
 
 def one_blas_thread(function):
-    """``function`` run with numpy's BLAS on :data:`BLAS_THREADS` threads (restored after)."""
+    """``function`` run with numpy's BLAS on :data:`BLAS_THREADS` threads (restored after).
+
+    Not ``threadpool_limits.wrap``: before threadpoolctl 3.8 it finds the BLAS libraries once,
+    when the function is decorated, and would miss one loaded after (scipy's, if imported
+    later); a limit entered on each call covers every library loaded by then."""
     @functools.wraps(function)
     def pinned(*args, **kwargs):
         with threadpool_limits(limits=BLAS_THREADS, user_api="blas"):

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
@@ -25,7 +27,9 @@ from mmh_drake.trajopt.problem import TrajoptOptions
 from mmh_drake.trajopt.simulation_result import simulation_result
 from mmh_drake.trajopt.solve import solve_trajopt
 from mmh_drake.trajopt.whole_body import WholeBodyLiftProblem
-from mmh_drake.trajopt.whole_body_solve import ROW_TOL, point_report, recompute_torques, sample_motion, warm_start
+from mmh_drake.trajopt import whole_body_solve
+from mmh_drake.trajopt.whole_body_solve import (FALLBACK_KNOTS_ADDED, ROW_TOL, point_report, recompute_torques,
+                                              sample_motion, solve_whole_body, warm_start)
 
 from helpers.contact_checks import realizable_by_corners
 
@@ -185,6 +189,28 @@ def test_the_kinematic_equalities_are_independent_on_the_spline():
     assert np.all(leg.lower_bound() < leg.upper_bound())
 
 
+def test_the_splines_acceleration_peaks_at_the_programs_points(twist_problem):
+    """Why the whole-body spline's breakpoints are its knots: a cubic's acceleration is linear
+    between breakpoints, so on any spline values the largest |acceleration| of each joint,
+    sampled every 1 ms, is at a knot (to the sampling's rounding); the dynamics hold there.
+    Independently of the basis's own knot vector: from its sampled second derivative."""
+    problem, _ = twist_problem
+    T = problem.task.duration_s
+    t = np.linspace(0.0, T, int(round(T / 1e-3)) + 1)
+    _, _, B2 = problem.basis.matrices(t)
+    _, _, B2_knots = problem.basis.matrices(problem.t_knots)
+    rng = np.random.default_rng(5)
+    Z = rng.normal(0.0, 1.0, (problem.basis.free, 40))
+    dense, at_knots = np.abs(B2 @ Z).max(axis=0), np.abs(B2_knots @ Z).max(axis=0)
+    np.testing.assert_allclose(at_knots, dense, rtol=1e-9)
+    # And linear between them: the second difference of the sampled acceleration vanishes
+    # except at the samples next to a knot.
+    kink = np.abs(np.diff(B2 @ Z, 2, axis=0)).max(axis=1) > 1e-9 * np.abs(B2 @ Z).max()
+    kinks_s = t[1:-1][kink]
+    assert np.all(np.min(np.abs(kinks_s[:, None] - problem.t_knots[None, 1:-1]), axis=1) < 1.5e-3)
+    assert len(problem.t_knots) == problem.basis.free + 2
+
+
 def test_warm_start_split_is_inside_the_cones(twist_problem):
     """The warm start's ground wrenches lie in their cones (what the solver starts from)."""
     problem, guess = twist_problem
@@ -264,58 +290,67 @@ def test_the_box_yaw_row_is_checked_as_the_handles_displacement(twist_problem):
         ev.UpdateUpperBound(upper)
 
 
+#: Knots of the suite's whole-body solve: the default's. The suite's twist is the one of the
+#: four default twists that solves quickest at them (2 to 3 minutes on a core); at fewer knots
+#: the spline with its breakpoints at the knots solved slower (twist_slow_20lb: 13 min at 8
+#: knots, 8 at 10), or not (twist_fast_20lb at 8 and 10). The motion is sampled at every point
+#: (knots and midpoints) and halfway between them.
+SUITE_KNOTS = TrajoptOptions().whole_body_knots
+SUITE_FRAMES = 2 * (2 * SUITE_KNOTS - 1) - 1
+
+#: The tests of the suite's solved twist share one xdist worker, so it is solved once.
+solved_twist_group = pytest.mark.xdist_group("solved_twist")
+
+
+@pytest.fixture(scope="module")
+def solved_twist():
+    """The fast 20 lb lift with a 45 degree twist, whole-body trajopt at SUITE_KNOTS knots,
+    sampled at SUITE_FRAMES frames: the even frames are the program's points."""
+    task = load_task("twist_fast_20lb")
+    with threadpool_limits(limits=2, user_api="blas"):  # the caller's threads (see the bits' test)
+        result = solve_trajopt(task, TrajoptOptions(whole_body_knots=SUITE_KNOTS), frames=SUITE_FRAMES)
+    return task, result, simulation_result(result)
+
+
 @pytest.mark.slow
-def test_a_twist_solves_to_the_same_bits_whatever_the_callers_blas_threads():
-    """The whole-body solve of a twist (6 knots), called once with numpy's BLAS on one thread
-    and once on two: the same spline, to the last bit, and the same number of evaluations.
-    Unpinned, OpenBLAS splits the warm start's least-squares fit by its thread count, which
-    moves the initial guess by rounding and, on this task, SNOPT to another optimum."""
-    task, options = load_task("twist_fast_10lb"), TrajoptOptions(whole_body_knots=6)
-    results = []
-    for threads in (1, 2):
-        with threadpool_limits(limits=threads, user_api="blas"):
-            results.append(solve_trajopt(task, options, frames=20))
-    one, two = results
+@solved_twist_group
+def test_a_twist_solves_to_the_same_bits_whatever_the_callers_blas_threads(solved_twist):
+    """The suite's twist solved again with the caller's BLAS on one thread instead of two:
+    the same spline, to the last bit, after the same number of evaluations. Unpinned,
+    OpenBLAS splits the warm start's least-squares fit by its thread count, which moves the
+    initial guess by rounding and SNOPT to another path (twist_fast_10lb at 6 knots: 924
+    evaluations on two threads, 506 on one)."""
+    task, two, _ = solved_twist
+    with threadpool_limits(limits=1, user_api="blas"):
+        one = solve_trajopt(task, TrajoptOptions(whole_body_knots=SUITE_KNOTS), frames=SUITE_FRAMES)
     assert one.formulation == "whole-body"
     assert one.evaluations == two.evaluations
     assert np.array_equal(one.z, two.z)
 
 
-#: Knots of the suite's whole-body solve: 8, not the default 12, which takes a core for 5 to
-#: 11 minutes; at 6 the resample left the closed leg's reach between the points. Same
-#: formulation and code. The motion is sampled at every point (knots and midpoints) and
-#: halfway between them.
-SUITE_KNOTS = 8
-SUITE_FRAMES = 2 * (2 * SUITE_KNOTS - 1) - 1
-
-
-@pytest.fixture(scope="module")
-def solved_twist():
-    """The slow 20 lb lift with a 45 degree twist, whole-body trajopt at SUITE_KNOTS knots,
-    sampled at SUITE_FRAMES frames: the even frames are the program's points."""
-    task = load_task("twist_slow_20lb")
-    result = solve_trajopt(task, TrajoptOptions(whole_body_knots=SUITE_KNOTS), frames=SUITE_FRAMES)
-    return task, result, simulation_result(result)
-
-
 @pytest.mark.slow
+@solved_twist_group
 def test_the_dense_check_meets_the_programs_own_ground_wrenches_at_its_points(solved_twist):
-    """Two computations of the needed centre of pressure at each program point: the
+    """Two computations of the needed centre of pressure at the program's midpoints: the
     program's, from its ground-wrench variables, and the dense check's, from inverse
     dynamics of the sampled spline (differentiated numerically at the dense check's cut-off,
     the ground wrench split by the kinetics): within 0.1 mm, as on the sagittal knots. The
-    spline is sampled 24 frames per point interval, so every point is a frame (the
-    differentiation's error falls with the step: 6e-4, 9e-5 and 1e-5 m at 6, 12 and 24)."""
+    spline is sampled 24 frames per point interval, so every point is a frame (on the old
+    spline the differentiation's error fell with the step: 6e-4, 9e-5 and 1e-5 m at 6, 12 and
+    24). Not at the knots: they are the spline's breakpoints, where its acceleration has a
+    corner that the smoothing at the cut-off rounds (there the program's value is the exact
+    one; the rounding is the dense check's, README)."""
     task, result, _ = solved_twist
     problem = WholeBodyLiftProblem(task, result.options, body=result.motion.body)
     per = 24
     motion, _ = sample_motion(problem, result.z, per * (len(problem.t_points) - 1) + 1)
     cop = analyze_motion(motion, cutoff_hz=DENSE_CUTOFF_HZ).table["cop_support_margin_m"].to_numpy()
     program = np.array([k.cop_margin_m for k in result.knots])
-    np.testing.assert_allclose(cop[::per], program, atol=1e-4)
+    np.testing.assert_allclose(cop[::per][1::2], program[1::2], atol=1e-4)
 
 
 @pytest.mark.slow
+@solved_twist_group
 def test_twist_trajopt_is_balanced_within_strength_at_its_points(solved_twist):
     """Solved; by the project's own inverse dynamics of the sampled motion (independent of the
     program's ground wrenches): the needed centre of pressure at least 1 cm inside the feet
@@ -332,17 +367,24 @@ def test_twist_trajopt_is_balanced_within_strength_at_its_points(solved_twist):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason="the program bounds the torques at its points only (0.97 of strength), "
-                   "not between them, where the independent kinetics of the resample can find more (on "
-                   "twist_fast_10lb at 12 knots 1.32 at the left shoulder's flexion); within strength on this "
-                   "task at 8 knots here, but nothing guarantees it")
-def test_twist_trajopt_torques_within_strength_by_the_independent_kinetics(solved_twist):
+@solved_twist_group
+def test_twist_trajopt_meets_the_acceptance_at_every_frame_by_its_own_accelerations(solved_twist):
+    """The issue's acceptance between the points too, by the dense check (the spline's own
+    accelerations at 400 samples, inverse dynamics independent of the program): the needed
+    centre of pressure at least 1 cm inside the feet and no joint above its strength. Why it
+    can hold between the points: the acceleration is linear between the spline's breakpoints,
+    which are the knots, so it peaks at the points; the program keeps the CoP 2 cm inside and
+    the torques at 0.97 of strength there. Also by the 6 Hz kinetics written with the motion."""
     _, result, _ = solved_twist
+    assert result.dense.min_cop_support_margin_m >= 0.01
+    for joint, ratio in result.dense.peak_torque_ratio.items():
+        assert ratio <= 1.0, joint
     for joint, ratio in result.peak_torque_ratio.items():
         assert ratio <= 1.0, joint
 
 
 @pytest.mark.slow
+@solved_twist_group
 def test_twist_trajopt_carries_the_box_from_start_to_end_pose(solved_twist):
     """The box starts at its start pose and ends at its end pose turned 45 degrees (to the
     acceptance check's 1e-5 m and rad), at rest.
@@ -384,6 +426,46 @@ def test_twist_trajopt_carries_the_box_from_start_to_end_pose(solved_twist):
 
 
 @pytest.mark.slow
+@solved_twist_group
+def test_a_failed_whole_body_solve_is_solved_again_at_more_knots(solved_twist, monkeypatch):
+    """The fallback's bookkeeping, with the solve at given knots stubbed by the suite's solved
+    twist (failed by one violated row at the requested knots): the lift is solved again at
+    FALLBACK_KNOTS_ADDED more knots from the one warm start; the result is that solve's, and
+    the failure (knots, worst row, seconds) is in it, in summary.json's numbers (its solve
+    time counts both solves) and in the console line. A solve that succeeds, or a call without
+    ``fallback``, is not retried."""
+    task, solved, _ = solved_twist
+    report = replace(solved.knots[3], violated=(("dynamics[7]", 0.02),))
+    failed = replace(solved, options=TrajoptOptions(whole_body_knots=10),
+                     knots=solved.knots[:3] + (report,) + solved.knots[4:], solve_s=40.0)
+    assert not failed.success
+    calls = []
+
+    def solve_at(task, options, frames, restarts, start):
+        calls.append((options.whole_body_knots, start))
+        return failed if len(calls) == 1 else replace(solved, options=options, solve_s=60.0)
+
+    monkeypatch.setattr(whole_body_solve, "warm_start_motion", lambda task, body, posture: object())
+    monkeypatch.setattr(whole_body_solve, "_solve_at", solve_at)
+    result = solve_whole_body(task, TrajoptOptions(whole_body_knots=10))
+    assert [k for k, _ in calls] == [10, 10 + FALLBACK_KNOTS_ADDED]
+    assert calls[0][1] is calls[1][1]
+    assert result.success and result.knots_used == 10 + FALLBACK_KNOTS_ADDED
+    assert result.knot_fallback.knots == 10 and result.knot_fallback.violated == ((3, "dynamics[7]", 0.02),)
+    summary = result.summary()
+    assert summary["knots"] == 12 and summary["control_points"] == 14
+    assert summary["solve_s"] == pytest.approx(100.0) and summary["knot_fallback"]["solve_s"] == 40.0
+    assert "at 10 knots it failed in 40.0 s" in result.describe()
+
+    calls.clear()
+    assert solve_whole_body(task, TrajoptOptions(whole_body_knots=10), fallback=False) is failed
+    calls.clear()
+    monkeypatch.setattr(whole_body_solve, "_solve_at", lambda *a: calls.append(a) or solved)
+    assert solve_whole_body(task, TrajoptOptions(whole_body_knots=10)) is solved and len(calls) == 1
+
+
+@pytest.mark.slow
+@solved_twist_group
 def test_twist_trajopt_keeps_the_arms_in_listings_plane(solved_twist):
     """At every point of the program (the even frames) the upper arms' rotation vectors
     (from a separate plant and scipy's rotation log) have no torsion about the hanging arm's
@@ -402,6 +484,7 @@ def test_twist_trajopt_keeps_the_arms_in_listings_plane(solved_twist):
 
 
 @pytest.mark.slow
+@solved_twist_group
 def test_kinetics_least_effort_split_is_a_better_split_the_program_allows(solved_twist):
     """At every program point (frame 2c of the resample) the program's own torques and feet's
     wrenches give the generalized forces without ground forces, tau_free = tau + B w (B the

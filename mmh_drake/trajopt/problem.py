@@ -120,6 +120,15 @@ class TrajoptOptions:
     whole_body_knots: int = 12
     end_pelvis_pitch_max_rad: float | None = None
 
+    @property
+    def whole_body_control_points(self) -> int:
+        """Control points per coordinate of the whole-body spline: two more than knots, so
+        that its breakpoints are the knots (a clamped cubic on m control points has m - 3
+        pieces). A cubic's acceleration is linear between breakpoints and peaks at them;
+        with the breakpoints at the knots the dynamics are imposed where the acceleration
+        peaks and midway between (the program's points), not beside the peaks."""
+        return self.whole_body_knots + 2
+
 
 @dataclass(frozen=True)
 class RowBlock:

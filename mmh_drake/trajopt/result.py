@@ -84,6 +84,34 @@ class StrengthCheck:
                 "solve_s": self.solve_s}
 
 
+@dataclass(frozen=True)
+class KnotFallback:
+    """A whole-body solve at the requested ``knots`` that failed, after which the lift was
+    solved again at more knots from the same warm start
+    (:data:`~mmh_drake.trajopt.whole_body_solve.FALLBACK_KNOTS_ADDED`): its solver verdict
+    ``solution_result``, its worst violated rows ``violated`` (point, row, amount) and its
+    time ``solve_s`` (s)."""
+
+    knots: int
+    solution_result: str
+    violated: tuple[tuple[int, str, float], ...]
+    solve_s: float
+
+    @classmethod
+    def of(cls, failed: "TrajoptResult", worst: int = 3) -> "KnotFallback":
+        return cls(failed.knots_used, failed.status.describe(), tuple(failed.violated[:worst]), failed.solve_s)
+
+    def describe(self) -> str:
+        k, name, amount = self.violated[0] if self.violated else (None, "", 0.0)
+        where = f", worst {name} at point {k} by {amount:.3g}" if k is not None else ""
+        return f"at {self.knots} knots it failed in {self.solve_s:.1f} s ({self.solution_result}{where})"
+
+    def summary(self) -> dict:
+        return {"knots": self.knots, "solution_result": self.solution_result,
+                "violated_knot_rows": [{"knot": k, "constraint": n, "amount": a} for k, n, a in self.violated],
+                "solve_s": self.solve_s}
+
+
 @dataclass(frozen=True, eq=False)
 class TrajoptResult:
     """A solved (or failed) trajectory optimization of one task.
@@ -138,10 +166,25 @@ class TrajoptResult:
     #: perform it. ``min_cop_support_margin_m`` and ``peak_torque_ratio`` above are those of
     #: ``motion``'s frames with the kinetics' 6 Hz smoothing, as written with the motion.
     dense: DenseCheck | None = None
+    #: Whole-body problem: the failed solve at the requested knots when this result is the
+    #: solve again at more knots; None when the requested knots solved (or were not retried).
+    knot_fallback: KnotFallback | None = None
 
     @property
     def knots_used(self) -> int:
         return self.options.whole_body_knots if self.formulation == "whole-body" else self.options.knots
+
+    @property
+    def control_points(self) -> int:
+        """Control points per coordinate of the solved spline."""
+        if self.formulation == "whole-body":
+            return self.options.whole_body_control_points
+        return self.options.control_points
+
+    @property
+    def total_solve_s(self) -> float:
+        """Solver time (s) with the failed solve at fewer knots, if there was one."""
+        return self.solve_s + (0.0 if self.knot_fallback is None else self.knot_fallback.solve_s)
 
     @property
     def feasible(self) -> bool:
@@ -174,12 +217,13 @@ class TrajoptResult:
             return head + f"; {FrameOutcome.FEASIBLE_UNCERTIFIED.value}"
         if not v:
             return head + ("" if self.status.success else "; every knot row holds by the independent check") \
-                + self._strength_note()
+                + self._notes()
         k, name, amount = v[0]
-        return head + f"; {len(v)} knot row(s) violated, worst {name} at knot {k} by {amount:.3g}" + self._strength_note()
+        return head + f"; {len(v)} knot row(s) violated, worst {name} at knot {k} by {amount:.3g}" + self._notes()
 
-    def _strength_note(self) -> str:
-        return "" if self.strength_check is None else f"; {self.strength_check.describe()}"
+    def _notes(self) -> str:
+        note = "" if self.strength_check is None else f"; {self.strength_check.describe()}"
+        return note + ("" if self.knot_fallback is None else f"; {self.knot_fallback.describe()}")
 
     def describe(self, worst: int = 3) -> str:
         """One line for the console: solved (or failed) in how long, at how many knots, the
@@ -195,19 +239,19 @@ class TrajoptResult:
             tail += f"; {self.dense.describe()}"
         if self.success:
             note = "" if self.status.success else f" ({FrameOutcome.FEASIBLE_UNCERTIFIED.value})"
-            return f"trajopt: solved in {self.solve_s:.1f} s{note}, {tail}"
+            return f"trajopt: solved in {self.total_solve_s:.1f} s{note}, {tail}{self._notes()}"
         rows = "; ".join(f"{n} at knot {k} (t = {self.knots[k].time_s:.2f} s) by {a:.3g}"
                          for k, n, a in self.violated[:worst])
-        return (f"trajopt: FAILED after {self.solve_s:.1f} s ({self.status.describe()}), {tail}; "
+        return (f"trajopt: FAILED after {self.total_solve_s:.1f} s ({self.status.describe()}), {tail}; "
                 + (f"{len(self.violated)} knot row(s) violated, worst: {rows}" if rows else "no knot row violated")
-                + self._strength_note())
+                + self._notes())
 
     def summary(self) -> dict:
         """The trajopt numbers of ``summary.json``."""
         return {"method": "trajopt", "trajopt_formulation": self.formulation,
                 "trajopt_solver": self.solver.value, "knots": self.knots_used,
-                "control_points": self.knots_used + 4 if self.formulation == "whole-body" else self.options.control_points,
-                "solve_s": self.solve_s, "build_s": self.build_s,
+                "control_points": self.control_points,
+                "solve_s": self.total_solve_s, "build_s": self.build_s,
                 "warm_start_s": self.warm_start_s, "evaluations": self.evaluations, "attempts": self.attempts,
                 "solution_result": self.status.describe(), "cost_terms": self.cost_terms,
                 "min_cop_support_margin_m": self.min_cop_support_margin_m,
@@ -216,4 +260,5 @@ class TrajoptResult:
                 "violated_knot_rows": [{"knot": k, "constraint": n, "amount": a} for k, n, a in self.violated],
                 "torque_recompute_change": self.torque_recompute_change,
                 "strength_check": None if self.strength_check is None else self.strength_check.summary(),
-                "dense_check": None if self.dense is None else self.dense.summary()}
+                "dense_check": None if self.dense is None else self.dense.summary(),
+                "knot_fallback": None if self.knot_fallback is None else self.knot_fallback.summary()}

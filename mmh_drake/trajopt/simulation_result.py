@@ -99,7 +99,7 @@ def simulation_result(result: TrajoptResult) -> TrajoptSimulationResult:
             violated.append(("cop_support", float(-cop[i])))
         ok = result.success and not violated
         reports.append(FrameReport(i, ok, result.status.describe(), float(hand), float(d_min), pair, com_margin,
-                                   float(box_platform), (), tuple(violated), 1e3 * result.solve_s / motion.frames, 1,
+                                   float(box_platform), (), tuple(violated), 1e3 * result.total_solve_s / motion.frames, 1,
                                    "per-frame IK fitted by the spline",
                                    FrameOutcome.SOLVED if ok else FrameOutcome.FAILED))
     motion = Motion(motion.time_s, motion.q, motion.body, motion.load, frame_ok=np.array([r.success for r in reports]),
@@ -107,6 +107,6 @@ def simulation_result(result: TrajoptResult) -> TrajoptSimulationResult:
     return TrajoptSimulationResult(task, motion, description, result.v_columns,
                                    plan_box_path(task, motion.frames), tuple(reports),
                                    np.array([r.solve_ms for r in reports]), result.build_s,
-                                   result.warm_start_s + result.build_s + result.solve_s, result.solver.value,
+                                   result.warm_start_s + result.build_s + result.total_solve_s, result.solver.value,
                                    trajopt=result)
 

@@ -16,8 +16,9 @@ splined beside them, so that they hold at every instant:
 Decision variables
 ------------------
 * ``Z`` (free, 17): rest-to-rest cubic B-spline values (:class:`RestSplineBasis`) of the
-  joint coordinates (plant order, the left leg's excepted), as many free values per
-  coordinate as knots.
+  joint coordinates (plant order, the left leg's excepted), with its breakpoints at the
+  knots (:attr:`~mmh_drake.trajopt.problem.TrajoptOptions.whole_body_control_points`):
+  knots - 2 free values per coordinate.
 * per point c (the knots, c = 2 k, and the midpoints between them, ``t_points``):
   ``q[c]``, ``qd[c]``, ``qdd[c]`` (17 each), the joint coordinates and rates tied to Z by
   linear equalities (the spline at t_c); ``grf[c]`` (2 x 6) the ground wrench on each foot
@@ -132,7 +133,7 @@ class WholeBodyLiftProblem:
         self.t_knots = np.linspace(0.0, task.duration_s, options.whole_body_knots)
         # Points: the knots and the midpoints between them (c = 2 k at knot k).
         self.t_points = np.linspace(0.0, task.duration_s, 2 * options.whole_body_knots - 1)
-        self.basis = RestSplineBasis(task.duration_s, options.whole_body_knots + 4)
+        self.basis = RestSplineBasis(task.duration_s, options.whole_body_control_points)
         nf = self.basis.free
 
         # The AutoDiffXd plant for the points' dynamics and kinematics.

@@ -9,6 +9,7 @@ realizable one when it is not), the torques as that inverse dynamics' joint rows
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 
 import numpy as np
 from pydrake.solvers import SnoptSolver, SolverOptions
@@ -22,7 +23,7 @@ from .dense_check import DENSE_FRAMES, dense_check
 from .problem import TrajoptOptions
 from .restarts import solve_with_restarts
 from ..body.strength import peak_torque_ratios
-from .result import KnotReport, TrajoptResult, TrajoptSolver
+from .result import KnotFallback, KnotReport, TrajoptResult, TrajoptSolver
 from .warm_start import warm_start_motion
 from .whole_body import WholeBodyLiftProblem
 
@@ -34,6 +35,12 @@ from .whole_body import WholeBodyLiftProblem
 #: box's start and end poses (m; the yaw row as the handles' displacement it makes, m).
 ROW_TOL = {"dynamics": 1e-4, "grips": 1e-5, "leg": 1e-5, "donders": 1e-5, "listing": 1e-5, "clearance": 1e-4,
            "ground": 1e-5, "spline": 1e-5, "box": 1e-5}
+
+#: Knots added when a whole-body solve fails (:func:`solve_whole_body`): the same lift on a
+#: spline with two more pieces is another problem for SNOPT, not a restart of the same one.
+#: Two: few enough that the L5/S1 peaks stay those of the requested count (README, "knot
+#: counts"), and on the default twists a failure at 12 or 14 knots solved at the other.
+FALLBACK_KNOTS_ADDED = 2
 
 #: SNOPT settings (see :func:`mmh_drake.trajopt.solve._solver` for the tolerances' reasons).
 SNOPT_SETTINGS = {"Major optimality tolerance": 1e-4, "Major feasibility tolerance": 1e-6,
@@ -114,15 +121,31 @@ def sample_motion(problem: WholeBodyLiftProblem, Z: np.ndarray, frames: int) -> 
 
 
 def solve_whole_body(task: Task, options: TrajoptOptions = TrajoptOptions(), frames: int | None = None,
-                     restarts: int = 2, body=None, initial_posture: dict | None = None) -> TrajoptResult:
+                     restarts: int = 2, body=None, initial_posture: dict | None = None,
+                     fallback: bool = True) -> TrajoptResult:
     """Trajectory optimization of lift ``task`` (a twist included) by
     :class:`~mmh_drake.trajopt.whole_body.WholeBodyLiftProblem`, warm started from the
     per-frame IK; the motion is sampled at ``frames`` (default the task's).
     ``initial_posture`` ({CSV column: value}) fixes the first knot's posture. Never raises
-    on a failed solve: the result says what failed."""
+    on a failed solve: the result says what failed.
+
+    With ``fallback``, a solve that fails at ``options.whole_body_knots`` is solved again at
+    :data:`FALLBACK_KNOTS_ADDED` more knots from the same warm start; the result is then
+    that solve's, with the failed one in its ``knot_fallback``."""
     if options.free_stance:
         raise InputError("--free-stance", f"given for {task.name}", "a free stance for symmetric lifts only")
-    warm, warm_s, initial = warm_start_motion(task, body, initial_posture)
+    warm = warm_start_motion(task, body, initial_posture)
+    result = _solve_at(task, options, frames, restarts, warm)
+    if result.success or not fallback:
+        return result
+    finer = replace(options, whole_body_knots=options.whole_body_knots + FALLBACK_KNOTS_ADDED)
+    return replace(_solve_at(task, finer, frames, restarts, warm), knot_fallback=KnotFallback.of(result))
+
+
+def _solve_at(task: Task, options: TrajoptOptions, frames: int | None, restarts: int, start) -> TrajoptResult:
+    """:func:`solve_whole_body` at ``options.whole_body_knots`` from ``start`` (what
+    :func:`~mmh_drake.trajopt.warm_start.warm_start_motion` returns)."""
+    warm, warm_s, initial = start
     t0 = time.perf_counter()
     problem = WholeBodyLiftProblem(task, options, body=warm.motion.body, initial_columns=initial)
     guess = warm_start(problem, warm.motion)

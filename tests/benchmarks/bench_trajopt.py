@@ -63,7 +63,7 @@ def bench_task(name: str, knots: tuple[int, ...], solver: TrajoptSolver) -> dict
     for n in knots:
         t0 = time.perf_counter()
         r = solve_trajopt(task, TrajoptOptions(knots=n, whole_body_knots=n), solver, frames=FRAMES)
-        row["trajopt"][n] = {"total_s": time.perf_counter() - t0, "solve_s": r.solve_s, "evaluations": r.evaluations,
+        row["trajopt"][n] = {"total_s": time.perf_counter() - t0, "solve_s": r.total_solve_s, "evaluations": r.evaluations,
                              "attempts": r.attempts, "verdict": r.status.describe(), "success": r.success,
                              "violated": r.violated[:3], "peak_torque_ratio": r.peak_torque_ratio,
                              **kinetics_figures(r.motion)}
@@ -85,7 +85,7 @@ def sweep_row(name: str, subject: int, knots: int, solver: TrajoptSolver, free_s
     worst = max(r.peak_torque_ratio, key=r.peak_torque_ratio.get)
     frames_failed = sum(not rep.success for rep in simulation_result(r).reports)
     return {"task": name, "subject": subject, "success": r.success, "verdict": r.status.describe(),
-            "formulation": r.formulation, "total_s": total_s, "min_cop_support_margin_m": r.min_cop_support_margin_m,
+            "formulation": r.formulation, "knots_used": r.knots_used, "total_s": total_s, "min_cop_support_margin_m": r.min_cop_support_margin_m,
             "max_torque_ratio": r.peak_torque_ratio[worst], "max_torque_joint": worst, "frames_failed": frames_failed,
             "stance_offset_m": r.stance_offset_m, "violated": r.violated[:3],
             "dense_min_cop_support_margin_m": r.dense.min_cop_support_margin_m,
@@ -108,14 +108,14 @@ def main(argv=None) -> int:
     if args.subjects:
         tasks = args.tasks
         rows = []
-        print(f"{'task':16s} {'subj':>4s} {'solved':>6s} {'CoP m':>7s} {'max t/S':>7s} {'joint':>22s} "
+        print(f"{'task':16s} {'subj':>4s} {'knots':>5s} {'solved':>6s} {'CoP m':>7s} {'max t/S':>7s} {'joint':>22s} "
               f"{'dense CoP':>9s} {'dense t/S':>9s} "
               f"{'bad fr':>6s} {'L5S1 Nm':>8s} {'comp N':>7s} {'stance m':>8s} {'s':>6s}  verdict")
         for name in tasks:
             for sid in args.subjects:
                 r = sweep_row(name, sid, args.knots[0], solver, args.free_stance, args.whole_body_knots)
                 rows.append(r)
-                print(f"{name:16s} {sid:4d} {str(r['success']):>6s} {r['min_cop_support_margin_m']:7.3f} "
+                print(f"{name:16s} {sid:4d} {r['knots_used']:5d} {str(r['success']):>6s} {r['min_cop_support_margin_m']:7.3f} "
                       f"{r['max_torque_ratio']:7.2f} {r['max_torque_joint']:>22s} "
                       f"{r['dense_min_cop_support_margin_m']:9.3f} {r['dense_max_torque_ratio']:9.2f} {r['frames_failed']:6d} "
                       f"{r['l5s1_moment_peak_Nm']:8.1f} {r['l5s1_compression_peak_N']:7.0f} {r['stance_offset_m']:+8.3f} "

@@ -39,7 +39,7 @@ ROW_TOL = {"dynamics": 1e-4, "grips": 1e-5, "leg": 1e-5, "donders": 1e-5, "listi
 #: Knots added when a whole-body solve fails (:func:`solve_whole_body`): the same lift on a
 #: spline with two more pieces is another problem for SNOPT, not a restart of the same one.
 #: Two: few enough that the L5/S1 peaks stay those of the requested count (README, "knot
-#: counts"), and on the default twists a failure at 12 or 14 knots solved at the other.
+#: counts"), and the default twist that fails at 12 knots (twist_slow_20lb) solves at 14.
 FALLBACK_KNOTS_ADDED = 2
 
 #: SNOPT settings (see :func:`mmh_drake.trajopt.solve._solver` for the tolerances' reasons).

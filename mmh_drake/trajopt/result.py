@@ -47,6 +47,11 @@ class KnotReport:
         return not self.violated
 
 
+def violated_rows(violated) -> list[dict]:
+    """``summary.json``'s form of (knot, constraint row, amount) triples."""
+    return [{"knot": k, "constraint": n, "amount": a} for k, n, a in violated]
+
+
 #: How far a failed solve's strength limits are lifted to see whether strength is what fails it
 #: (times the table's strength; far above any human need, finite for the rows' scaling).
 STRENGTH_LIFTED_FRACTION = 10.0
@@ -80,7 +85,7 @@ class StrengthCheck:
 
     def summary(self) -> dict:
         return {"solved_with_strength_lifted": self.solved, "peak_torque_ratio": self.peak_torque_ratio,
-                "violated_knot_rows": [{"knot": k, "constraint": n, "amount": a} for k, n, a in self.violated],
+                "violated_knot_rows": violated_rows(self.violated),
                 "solve_s": self.solve_s}
 
 
@@ -108,7 +113,7 @@ class KnotFallback:
 
     def summary(self) -> dict:
         return {"knots": self.knots, "solution_result": self.solution_result,
-                "violated_knot_rows": [{"knot": k, "constraint": n, "amount": a} for k, n, a in self.violated],
+                "violated_knot_rows": violated_rows(self.violated),
                 "solve_s": self.solve_s}
 
 
@@ -257,7 +262,7 @@ class TrajoptResult:
                 "min_cop_support_margin_m": self.min_cop_support_margin_m,
                 "peak_torque_ratio": self.peak_torque_ratio, "initial_grip_offset_m": self.initial_grip_offset_m,
                 "free_stance": self.options.free_stance, "stance_offset_m": self.stance_offset_m,
-                "violated_knot_rows": [{"knot": k, "constraint": n, "amount": a} for k, n, a in self.violated],
+                "violated_knot_rows": violated_rows(self.violated),
                 "torque_recompute_change": self.torque_recompute_change,
                 "strength_check": None if self.strength_check is None else self.strength_check.summary(),
                 "dense_check": None if self.dense is None else self.dense.summary(),

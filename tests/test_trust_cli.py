@@ -55,6 +55,10 @@ def no_simulation(monkeypatch):
     monkeypatch.setattr(simulate_cli, "simulate_task", forbidden)
 
 
+def no_simulation_solve(*args, **kwargs):
+    raise AssertionError("the trajectory optimization ran although the input was bad")
+
+
 def copy_motion(src, dst):
     dst.mkdir()
     for name in ("joint_angles.csv", "motion.json", "box_path.csv"):
@@ -283,8 +287,12 @@ def test_initial_posture_csv_errors(tmp_path, capsys, no_simulation, case):
     assert_refused(rc, err, expected, out)
 
 
-def test_bad_flag_values_are_refused_first(sim3, tmp_path, capsys, no_simulation):
+def test_bad_flag_values_are_refused_first(sim3, tmp_path, capsys, no_simulation, monkeypatch):
     out = tmp_path / "out"
+    monkeypatch.setattr(simulate_cli, "solve_trajopt", no_simulation_solve)
+    for processes in ("0", "-1", "100000"):
+        rc, _, err = run(capsys, "simulate", "default", "--method", "trajopt", "--processes", processes, "--out", out)
+        assert_refused(rc, err, "--processes", out)
     rc, _, err = run(capsys, "simulate", "default", "--frames", "3", "--out", out)
     assert_refused(rc, err, "--frames", out)
     rc, _, err = run(capsys, "simulate", "default", "--partial-posture", "--out", out)

@@ -12,6 +12,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from .process_options import add_process_argument, processes_of
 from ..analysis.niosh_lifting_equation import NioshLiftingResult, niosh_lifting_equation_for_task
 from ..errors import InputError, SolverError
 from ..io.motion_files import read_posture
@@ -51,6 +52,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help=f"with --method trajopt: knots of the dynamics and constraints (default "
                    f"{TrajoptOptions().knots} for a symmetric lift, {TrajoptOptions().whole_body_knots} for the "
                    f"whole-body problem of a twist, whose dynamics also hold midway between knots)")
+    add_process_argument(p)
     p.add_argument("--free-stance", action="store_true",
                    help="with --method trajopt: the optimizer chooses where the feet stand (one forward offset of "
                    "both feet, within +-0.3 m of the task's stance, kept for the whole lift)")
@@ -62,6 +64,7 @@ def run(args) -> int:
         raise InputError("--frames", f"{args.frames} is out of range", f"{FRAMES_RANGE[0]} to {FRAMES_RANGE[1]}")
     out = args.out if args.out is not None else Path("results") / task.name
     check_output_folder(out, "--out")
+    processes = processes_of(args)
     if args.partial_posture and args.initial_posture is None:
         raise InputError("--partial-posture", "given without --initial-posture", "use both, or neither")
     # Checked here, before solving, so a task the equation cannot rate fails fast (write_outputs
@@ -75,7 +78,7 @@ def run(args) -> int:
         raise InputError("--free-stance", f"given for {task.name}, a {task.kind} task",
                          "lifts and twists only: a walk starts with the heels at the origin")
     if method is Method.TRAJOPT:
-        result = _trajopt(task, args, posture)
+        result = _trajopt(task, args, posture, processes)
     else:
         result = simulate_task(task, frames=args.frames, keep_going=args.keep_going, initial_posture=posture,
                                progress=True)
@@ -97,7 +100,7 @@ def run(args) -> int:
 ABOVE_STRENGTH_RATIO = 1.005
 
 
-def _trajopt(task, args, posture):
+def _trajopt(task, args, posture, processes: int):
     """The trajectory optimization's SimulationResult; a failed solve stops the run unless
     ``--keep-going`` (its frames are then marked like failed IK frames)."""
     knots = {}
@@ -108,10 +111,11 @@ def _trajopt(task, args, posture):
     options = TrajoptOptions(technique=task.solver.technique, free_stance=args.free_stance, **knots)
     if task.walks:
         # Lift, walk, set-down: a failed phase leaves no motion to keep, so it always stops the run.
-        trajopt = solve_walking_trajopt(task, options, frames=args.frames, initial_posture=posture)
+        trajopt = solve_walking_trajopt(task, options, frames=args.frames, initial_posture=posture,
+                                        processes=processes)
         result = walking_simulation_result(trajopt)
     else:
-        trajopt = solve_trajopt(task, options, frames=args.frames, initial_posture=posture)
+        trajopt = solve_trajopt(task, options, frames=args.frames, initial_posture=posture, processes=processes)
         if not trajopt.success and not (args.keep_going or task.solver.keep_going):
             raise SolverError(trajopt.describe_failure())
         result = simulation_result(trajopt)

@@ -21,6 +21,7 @@ from ..measured.fit import read_box_trajectory
 from ..measured.marker_sets import DEFAULT_MARKER_SET
 from ..tasks.schema import BOX_SIZE_RANGE_M, Method
 from ..validation.run import validate_trial
+from .process_options import add_process_argument, processes_of
 from .subject_options import add_measured_trial_arguments
 
 HELP = "fit a measured lift, simulate the task it defines, compare motion (MSE, MNDP) and L5/S1 loads"
@@ -42,10 +43,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--method", choices=[m.value for m in Method], default=Method.FRAME_IK.value,
                    help="simulation method: frame-ik (the original's per-frame IK) or trajopt (the whole lift "
                         "optimised; the fitted pickup posture fixes its first knot)")
+    add_process_argument(p)
 
 
 def run(args) -> int:
     out = check_output_folder(args.out, "--out")
+    processes = processes_of(args)
     check_range("--load-kg", args.load_kg, *LOAD_MASS_RANGE_KG, "kg")
     box_size_m = None
     if args.box_size_m is not None:
@@ -56,7 +59,7 @@ def run(args) -> int:
     grf = read_grf_csv(args.grf) if args.grf is not None else None
     result = validate_trial(args.trial, args.static, subject, args.load_kg, args.box_trajectory, grf,
                             marker_set=args.marker_set, method=Method(args.method),
-                            urdf_path=out / "measured" / MODEL_FILE, box_size_m=box_size_m)
+                            urdf_path=out / "measured" / MODEL_FILE, box_size_m=box_size_m, processes=processes)
     if result.trajopt is not None:
         print(result.trajopt.describe())
     with atomic_output_folder(out, "--out") as tmp:

@@ -200,6 +200,16 @@ class SagittalLiftProblem:
         w[[0, -1]] *= 0.5
         self.knot_weights = w
         self.evaluations = 0  # knot evaluations that were not cache hits
+        #: Where the knots of a new point are computed beside this process
+        #: (:class:`~mmh_drake.trajopt.knot_workers.KnotWorkers`), or None (all here).
+        self.workers = None
+        # Drake evaluates a program's costs in the order they were added, before its
+        # constraints, at each point the solver asks for. This first cost sees all the
+        # spline values, so it hands the point's knots to the workers before the knots' own
+        # costs and rows ask for them. Its value and gradient are 0, so the program is the
+        # same with it: 0 + x is x.
+        self.bindings["knot_prefetch"] = prog.AddCost(self._prefetch, self._local_variables(np.arange(nf * nr)),
+                                                      description="knot_prefetch")
         for k, t in enumerate(self.t_knots):
             B = [b[0] for b in self.basis.matrices(t)]
             M = np.vstack([np.kron(b, np.eye(nr)) for b in B])  # x_k = M z, (18, nf * nr)
@@ -269,9 +279,36 @@ class SagittalLiftProblem:
         """(rows, d rows / d z_local, cost, d cost / d z_local) at knot k (cached)."""
         z_local = np.asarray(z_local, float)
         key = (k, z_local.tobytes())
-        if key in self._cache:
-            return self._cache[key]
-        self.evaluations += 1
+        if key not in self._cache:
+            self._remember({key: self.compute_knot(k, z_local)})
+        return self._cache[key]
+
+    def _remember(self, computed: dict) -> None:
+        """Cache knots computed here or by the workers ({(k, z_local bytes): values})."""
+        self.evaluations += len(computed)
+        if len(self._cache) > 4 * len(self.t_knots):
+            self._cache.clear()
+        self._cache.update(computed)
+
+    def _prefetch(self, x):
+        """A zero cost of all spline values (and the stance) that has the workers compute
+        the knots of a new point (see where it is added)."""
+        if self.workers is not None and self.workers.ready:
+            values = ExtractValue(x).reshape(-1) if x.dtype == object else np.asarray(x, float)
+            z, stance = (values, 0.0) if self.stance is None else (values[:-1], float(values[-1]))
+            wanted = {}
+            for k in range(len(self.t_knots)):
+                z_local = self.local(k, z, stance)
+                key = (k, z_local.tobytes())
+                if key not in self._cache:
+                    wanted[key] = (k, z_local)
+            if wanted:
+                self._remember(self.workers.evaluate(self, wanted))
+        return AutoDiffXd(0.0, np.zeros(ExtractGradient(x).shape[1])) if x.dtype == object else 0.0
+
+    def compute_knot(self, k: int, z_local) -> tuple[np.ndarray, np.ndarray, float, np.ndarray]:
+        """:meth:`evaluate_knot` without the cache: a function of its arguments alone."""
+        z_local = np.asarray(z_local, float)
         M = self._maps[k][0]
         x = M @ z_local
         kv = self.dynamics.evaluate(x)
@@ -290,10 +327,7 @@ class SagittalLiftProblem:
         wk = self.knot_weights[k]
         cost = float(wk * np.sum(self.side_factor * (tau / S) ** 2))
         grad = (wk * 2.0 * self.side_factor * tau / S ** 2) @ kv.J[:len(tau)] @ M
-        if len(self._cache) > 4 * len(self.t_knots):
-            self._cache.clear()
-        self._cache[key] = out = (rows, J, cost, grad)
-        return out
+        return rows, J, cost, grad
 
     def _constraint_function(self, k: int):
         def rows(z_local):

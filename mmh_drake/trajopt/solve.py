@@ -26,6 +26,7 @@ from ..motion.motion import LoadPath, Motion, MotionSource
 from ..tasks.schema import Task
 from .dense_check import DENSE_FRAMES, dense_check
 from .dynamics import TORQUE_JOINTS
+from .knot_workers import KnotWorkers
 from .problem import SagittalLiftProblem, TrajoptOptions, check_symmetric_lift, is_symmetric_lift
 from .reproducible import one_blas_thread
 from .restarts import solve_with_restarts
@@ -44,7 +45,7 @@ ROW_TOL = {"torque": 1e-5, "ground": 1e-5, "grip_r": 1e-5, "clearance": 1e-4}
 def solve_trajopt(task: Task, options: TrajoptOptions = TrajoptOptions(), solver: TrajoptSolver = TrajoptSolver.SNOPT,
                   frames: int | None = None, max_iterations: int = 500, optimality_tolerance: float = 1e-4,
                   restarts: int = 2, body=None, initial_posture: dict | None = None,
-                  initial_stance_m: float = 0.0, check_strength: bool = True) -> TrajoptResult:
+                  initial_stance_m: float = 0.0, check_strength: bool = True, processes: int = 1) -> TrajoptResult:
     """Trajectory optimization of symmetric lift ``task``; the motion is sampled at
     ``frames`` (default the task's). ``initial_posture`` ({CSV column: value}, missing
     columns 0) fixes the first knot to its sagittal part (both sides' mean; the pelvis
@@ -68,7 +69,14 @@ def solve_trajopt(task: Task, options: TrajoptOptions = TrajoptOptions(), solver
 
     numpy's BLAS runs on one thread meanwhile
     (:func:`~mmh_drake.trajopt.reproducible.one_blas_thread`), so the outcome does not
-    depend on the machine's cores."""
+    depend on the machine's cores.
+
+    ``processes`` (1 or more) share the symmetric lift's knot evaluations: this one and
+    ``processes - 1`` workers (:class:`~mmh_drake.trajopt.knot_workers.KnotWorkers`). The
+    result is the same to the bit for any count; only the time changes. The whole-body
+    problem runs in this process."""
+    if not isinstance(processes, int) or isinstance(processes, bool) or processes < 1:
+        raise InputError("processes", repr(processes), "an integer, 1 or more")
     if task.walks:
         raise InputError("task", f"{task.name} is a {task.kind} task (it walks)",
                          "a lift or twist; mmh_drake.trajopt.walking.solve_walking_trajopt for step and carry tasks")
@@ -78,20 +86,21 @@ def solve_trajopt(task: Task, options: TrajoptOptions = TrajoptOptions(), solver
     check_symmetric_lift(task)
     warm_start = warm_start_motion(task, body, initial_posture)
     result = _solve_sagittal(task, options, solver, frames, max_iterations, optimality_tolerance, restarts,
-                             warm_start, initial_stance_m)
+                             warm_start, initial_stance_m, processes)
     if result.success or not check_strength:
         return result
     lifted = _solve_sagittal(task, replace(options, strength_fraction=STRENGTH_LIFTED_FRACTION), solver, frames,
-                             max_iterations, optimality_tolerance, restarts, warm_start, initial_stance_m)
+                             max_iterations, optimality_tolerance, restarts, warm_start, initial_stance_m, processes)
     check = StrengthCheck(lifted.success, lifted.peak_torque_ratio, tuple(lifted.violated[:3]), lifted.solve_s)
     return replace(result, strength_check=check)
 
 
 def _solve_sagittal(task: Task, options: TrajoptOptions, solver: TrajoptSolver, frames: int | None,
                     max_iterations: int, optimality_tolerance: float, restarts: int, warm_start,
-                    initial_stance_m: float) -> TrajoptResult:
+                    initial_stance_m: float, processes: int) -> TrajoptResult:
     """:func:`solve_trajopt` of a symmetric lift from ``warm_start`` (what
-    :func:`~mmh_drake.trajopt.warm_start.warm_start_motion` returns)."""
+    :func:`~mmh_drake.trajopt.warm_start.warm_start_motion` returns), its knots shared by
+    ``processes`` processes."""
     warm, warm_s, initial = warm_start
     t0 = time.perf_counter()
     problem = SagittalLiftProblem(task, options, body=warm.motion.body, initial_columns=initial)
@@ -103,7 +112,12 @@ def _solve_sagittal(task: Task, options: TrajoptOptions, solver: TrajoptSolver, 
         problem.prog.SetInitialGuess(problem.stance, [initial_stance_m])
     build_s = time.perf_counter() - t0
     engine, settings = _solver(solver, max_iterations, optimality_tolerance)
-    result, attempts, solve_s = solve_with_restarts(engine, problem.prog, None, settings, restarts)
+    if processes > 1:
+        with KnotWorkers(task, options, warm.motion.body, initial, processes - 1) as problem.workers:
+            result, attempts, solve_s = solve_with_restarts(engine, problem.prog, None, settings, restarts)
+        problem.workers = None
+    else:
+        result, attempts, solve_s = solve_with_restarts(engine, problem.prog, None, settings, restarts)
     z = result.GetSolution(problem.Z)
     stance = 0.0 if problem.stance is None else float(result.GetSolution(problem.stance)[0])
     knots = tuple(knot_report(problem, k, z, stance) for k in range(options.knots))

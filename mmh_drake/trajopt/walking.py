@@ -264,11 +264,12 @@ class WalkingTrajoptResult:
 @one_blas_thread
 def solve_walking_trajopt(task: Task, options: TrajoptOptions = TrajoptOptions(),
                           solver: TrajoptSolver = TrajoptSolver.SNOPT, frames: int | None = None, body=None,
-                          initial_posture: dict | None = None) -> WalkingTrajoptResult:
+                          initial_posture: dict | None = None, processes: int = 1) -> WalkingTrajoptResult:
     """Solve step or carry ``task`` by the three phases of the module doc at ``frames``
     frames (default the task's, or more for at least :data:`MIN_FRAME_RATE_HZ`). ``options``
     apply to both handling phases; ``initial_posture`` ({CSV column: value}) fixes the lift's
-    first knot. Never raises on a failed solve: the result says what failed."""
+    first knot; ``processes`` share the handling phases' knots (:func:`solve_trajopt`'s).
+    Never raises on a failed solve: the result says what failed."""
     if not task.walks:
         raise InputError("task", f"{task.name} is a {task.kind} task (it does not walk)",
                          "a step or carry task; solve_trajopt for lifts and twists")
@@ -290,7 +291,7 @@ def solve_walking_trajopt(task: Task, options: TrajoptOptions = TrajoptOptions()
     # The lift ends in a posture fit to walk (HOLD_PELVIS_PITCH_MAX_RAD).
     lift_options = replace(options, end_pelvis_pitch_max_rad=HOLD_PELVIS_PITCH_MAX_RAD)
     lift = solve_trajopt(plan.lift_task, lift_options, solver, frames=_phase_frames(plan.t_lift_s),
-                         body=description.body, initial_posture=initial_posture)
+                         body=description.body, initial_posture=initial_posture, processes=processes)
     if not lift.success:
         return _failed(task, options, solver, lift, f"lift phase: {lift.describe_failure()}", t_start)
 
@@ -327,7 +328,7 @@ def solve_walking_trajopt(task: Task, options: TrajoptOptions = TrajoptOptions()
         posture = dict(zip(CSV_POSITION_COLUMNS, end_cols - shift))
         set_down = solve_trajopt(plan.set_down_task, options, solver, frames=_phase_frames(plan.duration_s -
                                                                                            plan.t_walk_end_s),
-                                 body=description.body, initial_posture=posture)
+                                 body=description.body, initial_posture=posture, processes=processes)
         if set_down.success:
             break
         short = _reach_shortfall_m(plan, set_down)

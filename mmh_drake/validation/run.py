@@ -79,13 +79,14 @@ class ValidationResult:
 def validate_trial(trial, static, subject: Subject, load_mass_kg: float, box_trajectory,
                    grf: GroundReaction | None = None, marker_set=DEFAULT_MARKER_SET,
                    method: Method = Method.FRAME_IK, urdf_path: str | Path | None = None,
-                   box_size_m=None) -> ValidationResult:
+                   box_size_m=None, processes: int = 1) -> ValidationResult:
     """Fit ``trial`` (C3D/TRC) on the model scaled to ``static``, simulate the task it defines
     with ``method`` on that model and compare. ``grf`` are the measured plates in the lab's
     frame and clock (as read by :func:`mmh_drake.io.grf_files.read_grf_csv`); ``urdf_path``
     where the fitted model will be written (recorded in its provenance); ``box_size_m`` the
     measured box (depth, width, height; m), or None to guess it
-    (:func:`~mmh_drake.measured.validation_task.measured_task`)."""
+    (:func:`~mmh_drake.measured.validation_task.measured_task`); ``processes`` share the
+    trajectory optimization's knots (:func:`~mmh_drake.trajopt.solve.solve_trajopt`'s)."""
     fit = fit_markers(trial, static, subject, marker_set=marker_set, box_trajectory=box_trajectory,
                       load_mass_kg=load_mass_kg, urdf_path=urdf_path)
     measured = fit.motion
@@ -107,7 +108,7 @@ def validate_trial(trial, static, subject: Subject, load_mass_kg: float, box_tra
     trajopt = None
     if method is Method.TRAJOPT:
         trajopt = solve_trajopt(task, TrajoptOptions(technique=task.solver.technique), body=measured.body,
-                                initial_posture=mt.initial_posture)
+                                initial_posture=mt.initial_posture, processes=processes)
         sim = simulation_result(trajopt)
     else:
         sim = simulate_task(task, initial_posture=mt.initial_posture, body=measured.body, keep_going=True)

@@ -85,6 +85,17 @@ def _box_and_platform_pairs(sc: Scene, box_bodies, platform_bodies) -> tuple[lis
     return pairs, names, kinds
 
 
+def geometry_body(plant, inspector, geometry_id, cache: dict):
+    """(body, X_BG) of a collision geometry, or (None, None) for the world's (the
+    platforms), kept in ``cache`` (geometry id -> the pair)."""
+    cached = cache.get(geometry_id)
+    if cached is None:
+        body = plant.GetBodyFromFrameId(inspector.GetFrameId(geometry_id))
+        cached = (None, None) if body.index() == plant.world_body().index() else (body, inspector.GetPoseInFrame(geometry_id))
+        cache[geometry_id] = cached
+    return cached
+
+
 class BoxClearance:
     """Signed distances (m) of the box to :data:`CLEARANCE_BODIES` and the platforms, and of
     :data:`PLATFORM_BODIES` to the platforms, at q.
@@ -109,6 +120,7 @@ class BoxClearance:
         #: (what bound applies).
         self.kind = tuple(self.kind)
         self.grips = [plant.GetFrameByName(f"grip_{s}") for s in ("r", "l")]
+        self._bodies = {}  # geometry id -> (body, X_BG), see geometry_body
 
     def evaluate(self, q) -> tuple[np.ndarray, np.ndarray]:
         """(d (k,), dd/dq (k, nq)) at worker positions ``q`` (plant order)."""
@@ -121,13 +133,17 @@ class BoxClearance:
                          for f in self.grips], axis=0)
         query = sc.scene_graph.get_query_output_port().Eval(sc.scene_graph.GetMyContextFromRoot(sc.context))
         d = np.zeros(len(self.pairs))
-        J = np.zeros((len(self.pairs), plant.num_positions()))
+        normals, witnesses = [], []
         for i, (a, b) in enumerate(self.pairs):
             sd = query.ComputeSignedDistancePairClosestPoints(a, b)
             d[i] = sd.distance
+            normals.append(sd.nhat_BA_W)
+            witnesses += [(sd.id_A, sd.p_ACa), (sd.id_B, sd.p_BCb)]
+        jacobians = self._point_jacobians(witnesses, J_mid)
+        J = np.zeros((len(self.pairs), plant.num_positions()))
+        for i, n in enumerate(normals):
             # n_BA_W points from B's witness to A's; J_A - J_B with the box's = J_mid.
-            J_A, J_B = (self._point_jacobian(sd.id_A, sd.p_ACa, J_mid), self._point_jacobian(sd.id_B, sd.p_BCb, J_mid))
-            J[i] = sd.nhat_BA_W @ (J_A - J_B)
+            J[i] = n @ (jacobians[2 * i] - jacobians[2 * i + 1])
         return d, J
 
     def _add(self, a, b, name: str, kind: str) -> None:
@@ -135,17 +151,30 @@ class BoxClearance:
         self.pair_names.append(name)
         self.kind.append(kind)
 
-    def _point_jacobian(self, geometry_id, p_GC, J_mid):
+    def _point_jacobians(self, witnesses, J_mid) -> list:
+        """d p_WC / dq (3, nq) of each witness point C (geometry id, position in the
+        geometry's frame): ``J_mid`` for the box's, zero for the world's (the platforms), and
+        for a body's one Jacobian per body with all its witness points."""
         sc, plant = self.scene, self.scene.plant
-        if geometry_id == sc.box_geometry:
-            return J_mid
-        body = plant.GetBodyFromFrameId(self.inspector.GetFrameId(geometry_id))
-        if body.index() == plant.world_body().index():
-            return np.zeros_like(J_mid)
-        p_BC = self.inspector.GetPoseInFrame(geometry_id) @ np.asarray(p_GC)
         W = plant.world_frame()
-        return plant.CalcJacobianTranslationalVelocity(sc.plant_context, JacobianWrtVariable.kQDot, body.body_frame(),
-                                                       p_BC, W, W)
+        out = [None] * len(witnesses)
+        by_body = {}
+        for i, (geometry_id, p_GC) in enumerate(witnesses):
+            if geometry_id == sc.box_geometry:
+                out[i] = J_mid
+                continue
+            body, X_BG = geometry_body(plant, self.inspector, geometry_id, self._bodies)
+            if body is None:
+                out[i] = np.zeros_like(J_mid)
+                continue
+            by_body.setdefault(int(body.index()), (body, []))[1].append((i, X_BG @ np.asarray(p_GC)))
+        for body, points in by_body.values():
+            p_BC = np.column_stack([p for _, p in points])
+            J = plant.CalcJacobianTranslationalVelocity(sc.plant_context, JacobianWrtVariable.kQDot, body.body_frame(),
+                                                        p_BC, W, W)
+            for k, (i, _) in enumerate(points):
+                out[i] = J[3 * k:3 * k + 3]
+        return out
 
 
 #: Bodies that must clear the box in a lift that is not symmetric (both sides).
@@ -170,6 +199,7 @@ class BoxPoseClearance:
         pairs, names, kinds = _box_and_platform_pairs(sc, CLEARANCE_BODIES_3D, PLATFORM_BODIES_3D)
         self.pairs, self.pair_names, self.kind = pairs, names, tuple(kinds)
         self.nq = plant.num_positions()
+        self._bodies = {}  # geometry id -> (body, X_BG), see geometry_body
 
     def lower_bounds(self, clearance_m: float, margin_m: float, last: bool, given: bool = False) -> np.ndarray:
         """Row bounds (m) of :func:`clearance_lower_bounds`."""
@@ -182,15 +212,18 @@ class BoxPoseClearance:
         sc.set_box_pose(box[:3], box[3])
         query = sc.scene_graph.get_query_output_port().Eval(sc.scene_graph.GetMyContextFromRoot(sc.context))
         d = np.zeros(len(self.pairs))
-        J = np.zeros((len(self.pairs), self.nq + 4))
         p_box = np.asarray(box[:3], float)
         R_WBox = RotationMatrix.MakeZRotation(float(box[3]))
+        normals, witnesses = [], []
         for i, (a, b) in enumerate(self.pairs):
             sd = query.ComputeSignedDistancePairClosestPoints(a, b)
             d[i] = sd.distance
-            J_A = self._point_jacobian(sd.id_A, sd.p_ACa, p_box, R_WBox)
-            J_B = self._point_jacobian(sd.id_B, sd.p_BCb, p_box, R_WBox)
-            J[i] = sd.nhat_BA_W @ (J_A - J_B)
+            normals.append(sd.nhat_BA_W)
+            witnesses += [(sd.id_A, sd.p_ACa), (sd.id_B, sd.p_BCb)]
+        jacobians = self._point_jacobians(witnesses, p_box, R_WBox)
+        J = np.zeros((len(self.pairs), self.nq + 4))
+        for i, n in enumerate(normals):
+            J[i] = n @ (jacobians[2 * i] - jacobians[2 * i + 1])
         return d, J
 
     def rows(self, x):
@@ -201,20 +234,27 @@ class BoxPoseClearance:
         d, J = self.evaluate(xv[:self.nq], xv[self.nq:])
         return InitializeAutoDiff(d, J @ ExtractGradient(x)).reshape(-1)
 
-    def _point_jacobian(self, geometry_id, p_GC, p_box, R_WBox):
-        """d p_WC / d (q, box) (3, nq + 4) of a witness point C given in geometry G."""
+    def _point_jacobians(self, witnesses, p_box, R_WBox) -> list:
+        """d p_WC / d (q, box) (3, nq + 4) of each witness point C (geometry id, position in
+        the geometry's frame); a body's from one Jacobian per body with all its witness points."""
         sc, plant = self.scene, self.scene.plant
-        J = np.zeros((3, self.nq + 4))
-        if geometry_id == sc.box_geometry:
-            p_WC = p_box + R_WBox.matrix() @ np.asarray(p_GC)
-            J[:, self.nq:self.nq + 3] = np.eye(3)
-            J[:, self.nq + 3] = np.cross([0.0, 0.0, 1.0], p_WC - p_box)
-            return J
-        body = plant.GetBodyFromFrameId(self.inspector.GetFrameId(geometry_id))
-        if body.index() == plant.world_body().index():
-            return J
-        p_BC = self.inspector.GetPoseInFrame(geometry_id) @ np.asarray(p_GC)
         W = plant.world_frame()
-        J[:, :self.nq] = plant.CalcJacobianTranslationalVelocity(sc.plant_context, JacobianWrtVariable.kQDot,
-                                                                 body.body_frame(), p_BC, W, W)
-        return J
+        out = [None] * len(witnesses)
+        by_body = {}
+        for i, (geometry_id, p_GC) in enumerate(witnesses):
+            J = np.zeros((3, self.nq + 4))
+            out[i] = J
+            if geometry_id == sc.box_geometry:
+                p_WC = p_box + R_WBox.matrix() @ np.asarray(p_GC)
+                J[:, self.nq:self.nq + 3] = np.eye(3)
+                J[:, self.nq + 3] = np.cross([0.0, 0.0, 1.0], p_WC - p_box)
+                continue
+            body, X_BG = geometry_body(plant, self.inspector, geometry_id, self._bodies)
+            if body is not None:
+                by_body.setdefault(int(body.index()), (body, []))[1].append((i, X_BG @ np.asarray(p_GC)))
+        for body, points in by_body.values():
+            J = plant.CalcJacobianTranslationalVelocity(sc.plant_context, JacobianWrtVariable.kQDot, body.body_frame(),
+                                                        np.column_stack([p for _, p in points]), W, W)
+            for k, (i, _) in enumerate(points):
+                out[i][:, :self.nq] = J[3 * k:3 * k + 3]
+        return out

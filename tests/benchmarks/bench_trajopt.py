@@ -6,6 +6,8 @@ Run from the repository root (CPU-heavy: use ``nice`` on a shared machine)::
     python tests/benchmarks/bench_trajopt.py --tasks twist_slow_20lb --knots 12 16
         # a twist: the whole-body problem (knots = its whole_body_knots)
     python tests/benchmarks/bench_trajopt.py --tasks default --knots 25 --json trajopt.json
+    python tests/benchmarks/bench_trajopt.py --knots 25 --processes 1
+        # the symmetric lifts' knots all in one process (default: 2, this process and a worker)
     nice -n 10 python tests/benchmarks/bench_trajopt.py --subjects 1 2 3 4 5 6 7 8 9 10 --knots 25
         # the subjects sweep (~15 min on 2 cores): the symmetric original-condition lifts of
         # each packaged subject, one knot count, no per-frame IK column
@@ -20,7 +22,8 @@ For every task, in the same run and process (after one warm-up of each method):
 * per-frame IK: seconds of ``simulate_task`` at 50 frames (box path, program, all frames);
 * trajopt: seconds of ``solve_trajopt`` per 50-frame lift (warm start by the per-frame IK,
   program build, SNOPT solve, checks, 50-frame resample) at each knot count, the solve
-  seconds alone, knot evaluations, solves (restarts), the verdict;
+  seconds alone, knot evaluations, solves (restarts), the verdict; a symmetric lift's knots
+  shared by ``--processes`` processes (the solution is the same for any count);
 * the kinetics of both motions by the project's own inverse dynamics
   (``analyze_motion``): min CoP support margin (m; >= 0.01 is the issue's acceptance),
   peak L5/S1 moment (N m) and compression (N), and for trajopt the peak torque/strength;
@@ -55,14 +58,15 @@ def kinetics_figures(motion) -> dict:
             "l5s1_compression_peak_N": float(table["l5s1_compression_N"].max())}
 
 
-def bench_task(name: str, knots: tuple[int, ...], solver: TrajoptSolver) -> dict:
+def bench_task(name: str, knots: tuple[int, ...], solver: TrajoptSolver, processes: int) -> dict:
     task = load_task(name)
     t0 = time.perf_counter()
     ik = simulate_task(task, frames=FRAMES, keep_going=True)
     row = {"task": name, "ik_s": time.perf_counter() - t0, "ik": kinetics_figures(ik.motion), "trajopt": {}}
     for n in knots:
         t0 = time.perf_counter()
-        r = solve_trajopt(task, TrajoptOptions(knots=n, whole_body_knots=n), solver, frames=FRAMES)
+        r = solve_trajopt(task, TrajoptOptions(knots=n, whole_body_knots=n), solver, frames=FRAMES,
+                          processes=processes)
         row["trajopt"][n] = {"total_s": time.perf_counter() - t0, "solve_s": r.total_solve_s, "evaluations": r.evaluations,
                              "attempts": r.attempts, "verdict": r.status.describe(), "success": r.success,
                              "violated": r.violated[:3], "peak_torque_ratio": r.peak_torque_ratio,
@@ -74,13 +78,13 @@ def bench_task(name: str, knots: tuple[int, ...], solver: TrajoptSolver) -> dict
 
 
 def sweep_row(name: str, subject: int, knots: int, solver: TrajoptSolver, free_stance: bool = False,
-              whole_body_knots: int | None = None) -> dict:
+              whole_body_knots: int | None = None, processes: int = 1) -> dict:
     """One (task, subject) of the subjects sweep: solved, min CoP margin, peak torque/strength,
     frames failing the per-frame checks, L5/S1 peaks, stance offset, seconds."""
     task = load_task(name, subject_override=subject)
     t0 = time.perf_counter()
     options = TrajoptOptions(knots=knots, whole_body_knots=whole_body_knots or knots, free_stance=free_stance)
-    r = solve_trajopt(task, options, solver, frames=FRAMES)
+    r = solve_trajopt(task, options, solver, frames=FRAMES, processes=processes)
     total_s = time.perf_counter() - t0
     worst = max(r.peak_torque_ratio, key=r.peak_torque_ratio.get)
     frames_failed = sum(not rep.success for rep in simulation_result(r).reports)
@@ -103,6 +107,8 @@ def main(argv=None) -> int:
     p.add_argument("--subjects", nargs="+", type=int, help="sweep these packaged subjects (first --knots only)")
     p.add_argument("--free-stance", action="store_true", help="the stance offset is a decision variable (sweep)")
     p.add_argument("--whole-body-knots", type=int, help="knots of the whole-body problem in a sweep (default: --knots)")
+    p.add_argument("--processes", type=int, default=2,
+                   help="processes sharing a symmetric lift's knots (default 2; a sweep running beside another: 1)")
     args = p.parse_args(argv)
     solver = TrajoptSolver(args.solver)
     if args.subjects:
@@ -113,7 +119,8 @@ def main(argv=None) -> int:
               f"{'bad fr':>6s} {'L5S1 Nm':>8s} {'comp N':>7s} {'stance m':>8s} {'s':>6s}  verdict")
         for name in tasks:
             for sid in args.subjects:
-                r = sweep_row(name, sid, args.knots[0], solver, args.free_stance, args.whole_body_knots)
+                r = sweep_row(name, sid, args.knots[0], solver, args.free_stance, args.whole_body_knots,
+                              args.processes)
                 rows.append(r)
                 print(f"{name:16s} {sid:4d} {r['knots_used']:5d} {str(r['success']):>6s} {r['min_cop_support_margin_m']:7.3f} "
                       f"{r['max_torque_ratio']:7.2f} {r['max_torque_joint']:>22s} "
@@ -134,7 +141,7 @@ def main(argv=None) -> int:
     print(f"{'task':16s} {'IK s':>6s} {'IK CoP m':>9s} {'IK L5S1':>8s} | {'knots':>5s} {'total s':>8s} {'solve s':>8s} "
           f"{'evals':>6s} {'CoP m':>7s} {'L5S1 Nm':>8s} {'comp N':>7s} {'max t/S':>7s}  verdict")
     for name in args.tasks:
-        row = bench_task(name, tuple(args.knots), solver)
+        row = bench_task(name, tuple(args.knots), solver, args.processes)
         rows.append(row)
         for n, t in row["trajopt"].items():
             print(f"{name:16s} {row['ik_s']:6.2f} {row['ik']['min_cop_support_margin_m']:9.3f} "

@@ -36,6 +36,10 @@ keep the default task's optimum a semi-squat.
 
 Joint ranges: bounds on the spline values (the convex-hull property holds them between
 knots). A quadratic cost ``ACCELERATION_WEIGHT * mean_t |rddot|^2`` smooths the motion.
+
+One more cost, ``knot_prefetch``, is zero with a zero gradient: bound to all the spline
+values and added first, it is where the knots of a new point are handed to worker
+processes (:mod:`mmh_drake.trajopt.knot_workers`), if any.
 """
 
 from __future__ import annotations

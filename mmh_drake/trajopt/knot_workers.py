@@ -153,6 +153,7 @@ class KnotWorkers:
         except subprocess.TimeoutExpired:
             proc.kill()
             proc.wait()
+        proc.stdout.close()
 
 
 def _serve() -> None:

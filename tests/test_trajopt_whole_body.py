@@ -261,6 +261,51 @@ def test_recomputed_torques_are_the_ones_the_motion_needs_within_strength(twist_
     assert np.abs(rows(out, 2)[6:]).max() < 1e-12 and np.abs(rows(out, 4)[6:]).max() > 0.1
 
 
+def test_a_dynamics_row_is_named_by_what_it_balances_and_strength_by_its_joint(twist_problem):
+    """A point's violated dynamics row is reported by name: the floating base's rows as the
+    part of the ground wrench the feet do not supply (0.5 body weights more normal force on
+    the right sole shows as base_force_z, by that much); a joint's row as dynamics:<joint>
+    when its torque is off its need, and as strength:<joint> when its torque sits on the
+    strength bound the need goes past (all bounds of point 3 set to +-1e-3 strength units:
+    the joint that needs the most is named, by its need less the bound)."""
+    problem, guess = twist_problem
+    prog = problem.prog
+    x, _ = recompute_torques(problem, guess)
+    i_grf = prog.FindDecisionVariableIndices(problem.grf[4])
+    base = x.copy()
+    base[i_grf[2]] += 0.5  # the right foot's normal force (its contact frame's z), body weights
+    rows = dict(point_report(problem, 4, base).violated)
+    assert "dynamics:base_force_z" in rows, rows
+    assert rows["dynamics:base_force_z"] == pytest.approx(0.5, abs=0.05)
+    # A joint's torque off its need but not on a bound: a dynamics row of that joint.
+    def dynamics_rows(xv, c):
+        d = problem.bindings[f"dynamics_{c}"]
+        return d.evaluator().Eval(xv[prog.FindDecisionVariableIndices(d.variables())])
+    held = [c for c in range(len(problem.t_points)) if np.abs(dynamics_rows(x, c)).max() < 1e-9]
+    assert held, "no point of the warm start holds its dynamics rows once its torques are recomputed"
+    off = x.copy()
+    off[prog.FindDecisionVariableIndices(problem.tau[held[0]])[0]] += 1e-3
+    rows = {k: v for k, v in point_report(problem, held[0], off).violated if k.startswith(("dynamics", "strength"))}
+    assert rows == pytest.approx({"dynamics:lumbar_flexion": 1e-3})
+
+    strength = problem.bindings["strength_3"].evaluator()
+    lower, upper = strength.lower_bound().copy(), strength.upper_bound().copy()
+    b = problem.bindings["dynamics_3"]
+    needed = b.evaluator().Eval(x[prog.FindDecisionVariableIndices(b.variables())])[6:] + \
+        x[prog.FindDecisionVariableIndices(problem.tau[3])]
+    try:
+        strength.UpdateLowerBound(np.full(len(lower), -1e-3))
+        strength.UpdateUpperBound(np.full(len(upper), 1e-3))
+        clipped, _ = recompute_torques(problem, x)
+        rows = dict(point_report(problem, 3, clipped).violated)
+    finally:
+        strength.UpdateLowerBound(lower)
+        strength.UpdateUpperBound(upper)
+    j = int(np.argmax(np.abs(needed)))
+    assert f"strength:{JOINT_NAMES[j]}" in rows, rows
+    assert rows[f"strength:{JOINT_NAMES[j]}"] == pytest.approx(abs(needed[j]) - 1e-3, rel=1e-9)
+
+
 def test_the_box_yaw_row_is_checked_as_the_handles_displacement(twist_problem):
     """The start pose's yaw row counts as the displacement it gives the handles (yaw times
     their horizontal distance from the box's vertical axis, by a rigid rotation of the handle

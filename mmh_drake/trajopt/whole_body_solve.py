@@ -14,6 +14,7 @@ from dataclasses import replace
 import numpy as np
 from pydrake.solvers import SnoptSolver, SolverOptions
 
+from ..body.joints import JOINT_NAMES
 from ..dynamics.analyze import analyze_motion
 from ..errors import InputError, SolverError
 from ..ik.solvers import SolverStatus
@@ -41,6 +42,12 @@ ROW_TOL = {"dynamics": 1e-4, "grips": 1e-5, "leg": 1e-5, "donders": 1e-5, "listi
 #: Two: few enough that the L5/S1 peaks stay those of the requested count (README, "knot
 #: counts"), and the default twist that fails at 12 knots (twist_slow_20lb) solves at 14.
 FALLBACK_KNOTS_ADDED = 2
+
+#: The rows of a point's dynamics binding, as reports name them: the floating base's
+#: generalized forces first (the part of the ground wrench the feet do not supply: torque
+#: about the pelvis origin, then force, in W; per body weight), then the joints'
+#: (:data:`~mmh_drake.body.joints.JOINT_NAMES` order; per the joint's larger strength).
+DYNAMICS_ROWS = tuple(f"base_{kind}_{axis}" for kind in ("torque", "force") for axis in "xyz") + tuple(JOINT_NAMES)
 
 #: SNOPT settings (see :func:`mmh_drake.trajopt.solve._solver` for the tolerances' reasons).
 SNOPT_SETTINGS = {"Major optimality tolerance": 1e-4, "Major feasibility tolerance": 1e-6,
@@ -175,6 +182,22 @@ def _handle_radius_m(task) -> float:
     return float(max(np.hypot(*np.asarray(p, float)[:2]) for p in (task.load.p_BoxHandleR, task.load.p_BoxHandleL)))
 
 
+def _dynamics_row(problem: WholeBodyLiftProblem, c: int, x: np.ndarray, row: int, value: float) -> str:
+    """The name of dynamics row ``row`` of point c at ``x`` (:data:`DYNAMICS_ROWS`), as
+    ``strength:<joint>`` when it is a joint's row whose torque sits on its strength bound on
+    the side the row's residual ``value`` (needed - torque) points past: the motion needs
+    more than the strength the program allows (the torques are clipped there by
+    :func:`recompute_torques`)."""
+    name = DYNAMICS_ROWS[row]
+    if row < 6:
+        return f"dynamics:{name}"
+    j = row - 6
+    strength = problem.bindings[f"strength_{c}"].evaluator()
+    tau = x[problem.prog.FindDecisionVariableIndices(problem.tau[c])][j]
+    bound = strength.upper_bound()[j] if value > 0 else strength.lower_bound()[j]
+    return f"strength:{name}" if tau == bound else f"dynamics:{name}"
+
+
 def point_report(problem: WholeBodyLiftProblem, c: int, x: np.ndarray) -> KnotReport:
     """Every constraint of dynamics point c (a knot when c is even) at the solution ``x``
     (all variables) against its bounds, by evaluating the bindings again."""
@@ -194,11 +217,12 @@ def point_report(problem: WholeBodyLiftProblem, c: int, x: np.ndarray) -> KnotRe
             # The box's yaw row as the handles' displacement (m), held to the same 1e-5 m as
             # the box's position: yaw times the handles' largest distance from its vertical axis.
             excess = excess * np.array([1.0, 1.0, 1.0, _handle_radius_m(problem.task)])
-        name = name if name in own else name.removesuffix(suffix)
         tol = ROW_TOL.get(kind, 1e-5)
         worst = int(np.argmax(excess))
         if excess[worst] > tol:
-            violated.append((f"{name}[{worst}]", float(excess[worst])))
+            row = (_dynamics_row(problem, c, x, worst, values[worst]) if kind == "dynamics" else
+                   f"{name if name in own else name.removesuffix(suffix)}[{worst}]")
+            violated.append((row, float(excess[worst])))
     tau = problem.tau_Nm(x[prog.FindDecisionVariableIndices(problem.tau[c])])
     ratio = np.array([abs(t) / s.limit_for(t) for t, s in zip(tau, problem.strengths)])
     grf = problem.grf_N(x[prog.FindDecisionVariableIndices(problem.grf[c])])

@@ -306,6 +306,23 @@ def test_a_dynamics_row_is_named_by_what_it_balances_and_strength_by_its_joint(t
     assert rows[f"strength:{JOINT_NAMES[j]}"] == pytest.approx(abs(needed[j]) - 1e-3, rel=1e-9)
 
 
+def test_a_clearance_row_is_named_by_its_pair(twist_problem):
+    """With every clearance of point 3 asked to be 1 m, the nearest pair (the distances
+    evaluated here) is the worst row, reported by its pair's name."""
+    problem, guess = twist_problem
+    b = problem.bindings["clearance_3"]
+    ev = b.evaluator()
+    d = ev.Eval(guess[problem.prog.FindDecisionVariableIndices(b.variables())])
+    lower = ev.lower_bound().copy()
+    try:
+        ev.UpdateLowerBound(np.full(len(lower), 1.0))
+        rows = dict(point_report(problem, 3, guess).violated)
+    finally:
+        ev.UpdateLowerBound(lower)
+    name = f"clearance:{problem.clearance.pair_names[int(np.argmin(d))]}"
+    assert rows.get(name) == pytest.approx(1.0 - d.min(), rel=1e-12), rows
+
+
 def test_the_box_yaw_row_is_checked_as_the_handles_displacement(twist_problem):
     """The start pose's yaw row counts as the displacement it gives the handles (yaw times
     their horizontal distance from the box's vertical axis, by a rigid rotation of the handle
@@ -326,9 +343,9 @@ def test_the_box_yaw_row_is_checked_as_the_handles_displacement(twist_problem):
             ev.UpdateLowerBound(target)
             ev.UpdateUpperBound(target)
             rows = dict(point_report(problem, 0, guess).violated)
-            assert ("box_start[3]" in rows) is violated
+            assert ("box_start:yaw" in rows) is violated
             if violated:
-                assert rows["box_start[3]"] == pytest.approx(yaw_off * radius, rel=1e-5)
+                assert rows["box_start:yaw"] == pytest.approx(yaw_off * radius, rel=1e-5)
                 assert yaw_off * radius > ROW_TOL["box"] > 2e-5 * radius
     finally:
         ev.UpdateLowerBound(lower)

@@ -198,6 +198,20 @@ def _dynamics_row(problem: WholeBodyLiftProblem, c: int, x: np.ndarray, row: int
     return f"strength:{name}" if tau == bound else f"dynamics:{name}"
 
 
+#: Row names of the box pose rows (``box_start``, ``box_end``) and the grips' (``grips``).
+BOX_POSE_ROWS, GRIP_ROWS = ("x", "y", "z", "yaw"), ("span", "rise")
+
+
+def _row_name(problem: WholeBodyLiftProblem, binding: str, row: int) -> str:
+    """``<binding>:<row>`` for the rows with names (the clearance pairs, the closed leg's
+    joints and its ``reach_cosine``, the grips' ``span`` and ``rise``, the box pose's x, y,
+    z, yaw); else ``<binding>[<row>]`` (the shoulder law's rows)."""
+    leg = problem.rooted.leg
+    labels = {"clearance": problem.clearance.pair_names, "grips": GRIP_ROWS, "box_start": BOX_POSE_ROWS,
+              "box_end": BOX_POSE_ROWS, f"leg_{leg.side}": tuple(leg.joint_names()) + ("reach_cosine",)}.get(binding)
+    return f"{binding}:{labels[row]}" if labels is not None and row < len(labels) else f"{binding}[{row}]"
+
+
 def point_report(problem: WholeBodyLiftProblem, c: int, x: np.ndarray) -> KnotReport:
     """Every constraint of dynamics point c (a knot when c is even) at the solution ``x``
     (all variables) against its bounds, by evaluating the bindings again."""
@@ -221,7 +235,7 @@ def point_report(problem: WholeBodyLiftProblem, c: int, x: np.ndarray) -> KnotRe
         worst = int(np.argmax(excess))
         if excess[worst] > tol:
             row = (_dynamics_row(problem, c, x, worst, values[worst]) if kind == "dynamics" else
-                   f"{name if name in own else name.removesuffix(suffix)}[{worst}]")
+                   _row_name(problem, name if name in own else name.removesuffix(suffix), worst))
             violated.append((row, float(excess[worst])))
     tau = problem.tau_Nm(x[prog.FindDecisionVariableIndices(problem.tau[c])])
     ratio = np.array([abs(t) / s.limit_for(t) for t, s in zip(tau, problem.strengths)])

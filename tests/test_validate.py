@@ -94,6 +94,13 @@ def test_validate_refuses_a_bad_load_before_fitting(tmp_path, capsys):
     assert "--load-kg" in err and "150" in err and len(err.strip().splitlines()) == 1 and not out.exists()
 
 
+def test_validate_refuses_a_process_count_the_machine_lacks_before_fitting(tmp_path, capsys):
+    out = tmp_path / "v"
+    assert main(["validate", *ARGS, "--method", "trajopt", "--processes", "0", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "--processes" in err and " 0 " in err and len(err.strip().splitlines()) == 1 and not out.exists()
+
+
 def test_validate_refuses_a_malformed_box_trajectory_before_fitting(tmp_path, capsys):
     bad = tmp_path / "box.csv"
     bad.write_text("1,2\n3,4\n")

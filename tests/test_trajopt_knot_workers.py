@@ -25,6 +25,7 @@ READY_TIMEOUT_S = 120.0
 def wait_ready(workers: KnotWorkers, count: int = 1) -> None:
     deadline = time.monotonic() + READY_TIMEOUT_S
     while workers.ready < count:
+        assert workers._starting, "a knot worker exited before it was ready"
         assert time.monotonic() < deadline, "no knot worker became ready"
         time.sleep(0.05)
 
@@ -118,3 +119,23 @@ def test_a_worker_ignores_ctrl_c_and_exits_when_its_input_closes():
     assert proc.poll() is None, "the worker died of Ctrl-C, which its caller handles"
     workers.close()
     assert proc.poll() == 0
+
+
+def test_a_worker_runs_this_package_not_one_in_the_working_directory(tmp_path, monkeypatch):
+    """A folder named mmh_drake in the working directory (an old checkout, say) is not what the
+    worker imports: it becomes ready, and computes the knots this process computes."""
+    fake = tmp_path / "mmh_drake"
+    fake.mkdir()
+    (fake / "__init__.py").write_text("raise ImportError('the mmh_drake in the working directory')\n")
+    monkeypatch.chdir(tmp_path)
+    task = load_task("default")
+    options = TrajoptOptions(knots=6, control_points=8)
+    problem = SagittalLiftProblem(task, options)
+    with KnotWorkers(task, options, None, None, 1) as workers:
+        wait_ready(workers)
+        z = spline_point(problem, 3)
+        wanted = {k: (k, problem.local(k, z)) for k in range(len(problem.t_knots))}
+        out = workers.evaluate(problem, wanted)
+        assert workers.worker_knots > 0
+    for k, (_, z_local) in wanted.items():
+        assert np.array_equal(out[k][0], problem.compute_knot(k, z_local)[0])

@@ -11,19 +11,22 @@ A worker runs the same code on the same inputs with numpy's BLAS on
 values are the serial ones to the bit and the solve takes the same path: the worker count
 changes the time, never the result (tested).
 
-Workers are ``python -m mmh_drake.trajopt.knot_workers`` subprocesses speaking pickle on
-their stdin and stdout, not ``multiprocessing``: the latter re-imports the caller's main
-script in each worker (a user's script without a ``__main__`` guard would run again) and is
-refused inside daemonic processes (dask's workers, which run experiments). A worker
-ignores Ctrl-C (the caller handles it and closes the workers) and exits when its stdin
-closes. A worker that fails or dies is dropped with one warning on stderr, and its knots
-are evaluated here: slower, the same values.
+Workers are Python subprocesses running :func:`serve_worker` and speaking pickle on their
+stdin and stdout, with the caller's copy of this package first on their path (so a
+checkout in the working directory cannot stand in for the installed one), not
+``multiprocessing``: the latter re-imports the caller's main script in each worker (a
+user's script without a ``__main__`` guard would run again) and is refused inside daemonic
+processes (dask's workers, which run experiments). A worker ignores Ctrl-C (the caller
+handles it and closes the workers) and exits when its stdin closes. A worker that fails or
+dies is dropped with one warning on stderr, and its knots are evaluated here: slower, the
+same values.
 """
 
 from __future__ import annotations
 
 import os
 import pickle
+from pathlib import Path
 import select
 import signal
 import subprocess
@@ -39,6 +42,11 @@ from .reproducible import BLAS_THREADS
 
 #: Sent by a worker when its problem is built.
 _READY = b"R"
+#: The folder that holds the ``mmh_drake`` package this module belongs to.
+_PACKAGE_ROOT = str(Path(__file__).resolve().parents[2])
+#: A worker's program: this package's worker loop, this package first on the path.
+_WORKER_CODE = (f"import sys; sys.path.insert(0, {_PACKAGE_ROOT!r}); "
+                "from mmh_drake.trajopt.knot_workers import serve_worker; serve_worker()")
 
 
 class KnotWorkers:
@@ -57,7 +65,7 @@ class KnotWorkers:
         #: Knots the workers have computed (the rest were computed by the caller).
         self.worker_knots = 0
         for _ in range(processes):
-            proc = subprocess.Popen([sys.executable, "-m", __name__], stdin=subprocess.PIPE, stdout=subprocess.PIPE)
+            proc = subprocess.Popen([sys.executable, "-c", _WORKER_CODE], stdin=subprocess.PIPE, stdout=subprocess.PIPE)
             proc.stdin.write(payload)
             proc.stdin.flush()
             self._starting.append(proc)
@@ -156,8 +164,8 @@ class KnotWorkers:
         proc.stdout.close()
 
 
-def _serve() -> None:
-    """A worker: build the problem from stdin's first message, say ready, then answer lists
+def serve_worker() -> None:
+    """A worker's loop (what :class:`KnotWorkers` runs in each subprocess): build the problem from stdin's first message, say ready, then answer lists
     of (k, z_local) with their computed knots until stdin closes."""
     # Ctrl-C reaches the whole process group; the caller handles it and closes us.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -181,7 +189,3 @@ def _serve() -> None:
                 reply = ("error", traceback.format_exc())
             pickle.dump(reply, out)
             out.flush()
-
-
-if __name__ == "__main__":
-    _serve()

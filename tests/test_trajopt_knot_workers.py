@@ -4,6 +4,7 @@ the worker count changes the time a solve takes, never its result."""
 from __future__ import annotations
 
 import signal
+import subprocess
 import time
 
 import numpy as np
@@ -139,3 +140,20 @@ def test_a_worker_runs_this_package_not_one_in_the_working_directory(tmp_path, m
         assert workers.worker_knots > 0
     for k, (_, z_local) in wanted.items():
         assert np.array_equal(out[k][0], problem.compute_knot(k, z_local)[0])
+
+
+def test_workers_that_cannot_start_leave_every_knot_to_this_process(monkeypatch):
+    """A machine that refuses new processes: one warning, and the knots computed here."""
+    def refuse(*args, **kwargs):
+        raise OSError("Resource temporarily unavailable")
+    monkeypatch.setattr(subprocess, "Popen", refuse)
+    task = load_task("default")
+    options = TrajoptOptions(knots=6, control_points=8)
+    problem = SagittalLiftProblem(task, options)
+    with pytest.warns(RuntimeWarning, match="could not start"):
+        workers = KnotWorkers(task, options, None, None, 1)
+    with workers:
+        assert workers.ready == 0
+        z = spline_point(problem, 4)
+        out = workers.evaluate(problem, {k: (k, problem.local(k, z)) for k in range(len(problem.t_knots))})
+    assert workers.worker_knots == 0 and len(out) == len(problem.t_knots)

@@ -65,10 +65,16 @@ class KnotWorkers:
         #: Knots the workers have computed (the rest were computed by the caller).
         self.worker_knots = 0
         for _ in range(processes):
-            proc = subprocess.Popen([sys.executable, "-c", _WORKER_CODE], stdin=subprocess.PIPE, stdout=subprocess.PIPE)
-            proc.stdin.write(payload)
-            proc.stdin.flush()
+            try:
+                proc = subprocess.Popen([sys.executable, "-c", _WORKER_CODE], stdin=subprocess.PIPE,
+                                        stdout=subprocess.PIPE)
+            except OSError as e:
+                warnings.warn(f"knot workers could not start ({e}); the knots are evaluated in this process",
+                              RuntimeWarning, stacklevel=2)
+                break
             self._starting.append(proc)
+            if not self._send(proc, payload, pickled=True):
+                self._starting.remove(proc)
 
     def __enter__(self) -> "KnotWorkers":
         return self
@@ -123,12 +129,12 @@ class KnotWorkers:
             else:
                 self._drop(proc, "exited while building its problem")
 
-    def _send(self, proc, knots) -> bool:
+    def _send(self, proc, message, pickled: bool = False) -> bool:
         try:
-            pickle.dump(knots, proc.stdin)
+            proc.stdin.write(message if pickled else pickle.dumps(message))
             proc.stdin.flush()
             return True
-        except (BrokenPipeError, OSError):
+        except OSError:  # BrokenPipeError among them: the worker has exited
             self._drop(proc, "closed its input")
             return False
 

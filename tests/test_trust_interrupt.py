@@ -4,11 +4,13 @@ line, no traceback, no partial folder, earlier results intact; never swallowed."
 
 from __future__ import annotations
 
+import os
 import signal
 import subprocess
 import sys
 import time
 
+import psutil
 import pytest
 
 from mmh_drake.io.output_folder import PARTIAL_MARK
@@ -99,3 +101,28 @@ def test_ctrl_c_while_meshcat_starts_is_not_swallowed(delay_s):
     stdout, stderr = proc.communicate(timeout=60)
     assert stdout.strip() == "interrupted", stderr
     assert "localhost" not in stderr  # the URL of a server nobody will open is not printed
+
+
+def test_ctrl_c_during_a_trajopt_with_a_knot_worker_stops_both(tmp_path):
+    """Ctrl-C at a terminal reaches the whole process group: the worker ignores it, the
+    command stops with one line and exit 130, and the worker is gone after it."""
+    out = tmp_path / "results"
+    proc = subprocess.Popen([*CLI, "simulate", "default", "--method", "trajopt", "--processes", "2", "--no-html",
+                             "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    parent = psutil.Process(proc.pid)
+    deadline = time.monotonic() + 120
+    workers = []
+    while not workers and time.monotonic() < deadline and proc.poll() is None:
+        workers = [c for c in parent.children() if "serve_worker" in " ".join(c.cmdline())]
+        time.sleep(0.1)
+    assert workers, "no knot worker started"
+    time.sleep(2.0)  # the worker built its problem; the solve is under way
+    os.killpg(proc.pid, signal.SIGINT)
+    _, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 130, stderr
+    lines = [line for line in stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and lines[0].startswith("mmh-drake simulate: interrupted (Ctrl-C)"), stderr
+    assert not out.exists()
+    gone, alive = psutil.wait_procs(workers, timeout=10)
+    assert not alive, "a knot worker outlived the command"

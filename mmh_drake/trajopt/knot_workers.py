@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import os
 import pickle
+from importlib import resources
 from pathlib import Path
 import select
 import signal
@@ -43,7 +44,7 @@ from .reproducible import BLAS_THREADS
 #: Sent by a worker when its problem is built.
 _READY = b"R"
 #: The folder that holds the ``mmh_drake`` package this module belongs to.
-_PACKAGE_ROOT = str(Path(__file__).resolve().parents[2])
+_PACKAGE_ROOT = str(Path(str(resources.files("mmh_drake"))).parent)
 #: A worker's program: this package's worker loop, this package first on the path.
 _WORKER_CODE = (f"import sys; sys.path.insert(0, {_PACKAGE_ROOT!r}); "
                 "from mmh_drake.trajopt.knot_workers import serve_worker; serve_worker()")

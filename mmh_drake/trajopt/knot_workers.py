@@ -16,8 +16,9 @@ stdin and stdout, with the caller's copy of this package first on their path (so
 checkout in the working directory cannot stand in for the installed one), not
 ``multiprocessing``: the latter re-imports the caller's main script in each worker (a
 user's script without a ``__main__`` guard would run again) and is refused inside daemonic
-processes (dask's workers, which run experiments). A worker ignores Ctrl-C (the caller
-handles it and closes the workers) and exits when its stdin closes. A worker that fails or
+processes (dask's workers, which run experiments). A worker runs in its own session, so a
+terminal's Ctrl-C reaches only the caller, which handles it and closes the workers; it
+ignores SIGINT besides, and exits when its stdin closes. A worker that fails or
 dies is dropped with one warning on stderr, and its knots are evaluated here: slower, the
 same values.
 """
@@ -67,8 +68,10 @@ class KnotWorkers:
         self.worker_knots = 0
         for _ in range(processes):
             try:
+                # Its own session: a terminal's Ctrl-C reaches the caller only, even while the
+                # worker is still importing, and the caller closes it.
                 proc = subprocess.Popen([sys.executable, "-c", _WORKER_CODE], stdin=subprocess.PIPE,
-                                        stdout=subprocess.PIPE)
+                                        stdout=subprocess.PIPE, start_new_session=True)
             except OSError as e:
                 warnings.warn(f"knot workers could not start ({e}); the knots are evaluated in this process",
                               RuntimeWarning, stacklevel=2)
@@ -112,7 +115,10 @@ class KnotWorkers:
         return out
 
     def close(self) -> None:
-        """Close the workers' stdin (they exit) and wait for them; kill one that does not exit."""
+        """Close the ready workers' stdin (they exit) and wait for them, killing one that does
+        not exit; kill those still starting (they hold nothing yet)."""
+        for proc in self._starting:
+            proc.kill()
         for proc in self._starting + self._ready:
             self._stop(proc)
         self._starting, self._ready = [], []
@@ -174,7 +180,7 @@ class KnotWorkers:
 def serve_worker() -> None:
     """A worker's loop (what :class:`KnotWorkers` runs in each subprocess): build the problem from stdin's first message, say ready, then answer lists
     of (k, z_local) with their computed knots until stdin closes."""
-    # Ctrl-C reaches the whole process group; the caller handles it and closes us.
+    # The caller handles Ctrl-C and closes us (a SIGINT sent here directly is ignored too).
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     # The protocol owns stdout: anything printed (a library's log line) goes to stderr.
     out = os.fdopen(os.dup(sys.stdout.fileno()), "wb")

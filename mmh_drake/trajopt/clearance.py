@@ -85,15 +85,33 @@ def _box_and_platform_pairs(sc: Scene, box_bodies, platform_bodies) -> tuple[lis
     return pairs, names, kinds
 
 
-def geometry_body(plant, inspector, geometry_id, cache: dict):
-    """(body, X_BG) of a collision geometry, or (None, None) for the world's (the
-    platforms), kept in ``cache`` (geometry id -> the pair)."""
-    cached = cache.get(geometry_id)
-    if cached is None:
-        body = plant.GetBodyFromFrameId(inspector.GetFrameId(geometry_id))
-        cached = (None, None) if body.index() == plant.world_body().index() else (body, inspector.GetPoseInFrame(geometry_id))
-        cache[geometry_id] = cached
-    return cached
+def witness_jacobians(plant, context, inspector, witnesses, box_geometry, cache: dict) -> list:
+    """d p_WC / dq (3, nq; w.r.t. qdot) of each witness point C (geometry id, position in the
+    geometry's frame) of a signed-distance query at ``context``: zeros for the world's (the
+    platforms), None for the box's (``box_geometry``; its motion is the caller's), and for
+    the bodies' one Jacobian per body with all its witness points. ``cache`` keeps each
+    geometry's (body, X_BG), or (None, None) for the world's."""
+    W = plant.world_frame()
+    out = [None] * len(witnesses)
+    by_body = {}
+    for i, (geometry_id, p_GC) in enumerate(witnesses):
+        if geometry_id == box_geometry:
+            continue
+        if geometry_id not in cache:
+            body = plant.GetBodyFromFrameId(inspector.GetFrameId(geometry_id))
+            cache[geometry_id] = ((None, None) if body.index() == plant.world_body().index()
+                                  else (body, inspector.GetPoseInFrame(geometry_id)))
+        body, X_BG = cache[geometry_id]
+        if body is None:
+            out[i] = np.zeros((3, plant.num_positions()))
+            continue
+        by_body.setdefault(int(body.index()), (body, []))[1].append((i, X_BG @ np.asarray(p_GC)))
+    for body, points in by_body.values():
+        J = plant.CalcJacobianTranslationalVelocity(context, JacobianWrtVariable.kQDot, body.body_frame(),
+                                                    np.column_stack([p for _, p in points]), W, W)
+        for k, (i, _) in enumerate(points):
+            out[i] = J[3 * k:3 * k + 3]
+    return out
 
 
 class BoxClearance:
@@ -120,7 +138,7 @@ class BoxClearance:
         #: (what bound applies).
         self.kind = tuple(self.kind)
         self.grips = [plant.GetFrameByName(f"grip_{s}") for s in ("r", "l")]
-        self._bodies = {}  # geometry id -> (body, X_BG), see geometry_body
+        self._bodies = {}  # geometry id -> (body, X_BG), see witness_jacobians
 
     def evaluate(self, q) -> tuple[np.ndarray, np.ndarray]:
         """(d (k,), dd/dq (k, nq)) at worker positions ``q`` (plant order)."""
@@ -139,7 +157,8 @@ class BoxClearance:
             d[i] = sd.distance
             normals.append(sd.nhat_BA_W)
             witnesses += [(sd.id_A, sd.p_ACa), (sd.id_B, sd.p_BCb)]
-        jacobians = self._point_jacobians(witnesses, J_mid)
+        jacobians = [J_mid if J_C is None else J_C for J_C in
+                     witness_jacobians(plant, ctx, self.inspector, witnesses, sc.box_geometry, self._bodies)]
         J = np.zeros((len(self.pairs), plant.num_positions()))
         for i, n in enumerate(normals):
             # n_BA_W points from B's witness to A's; J_A - J_B with the box's = J_mid.
@@ -150,32 +169,6 @@ class BoxClearance:
         self.pairs.append((a, b))
         self.pair_names.append(name)
         self.kind.append(kind)
-
-    def _point_jacobians(self, witnesses, J_mid) -> list:
-        """d p_WC / dq (3, nq) of each witness point C (geometry id, position in the
-        geometry's frame): ``J_mid`` for the box's, zero for the world's (the platforms), and
-        for a body's one Jacobian per body with all its witness points."""
-        sc, plant = self.scene, self.scene.plant
-        W = plant.world_frame()
-        out = [None] * len(witnesses)
-        by_body = {}
-        for i, (geometry_id, p_GC) in enumerate(witnesses):
-            if geometry_id == sc.box_geometry:
-                out[i] = J_mid
-                continue
-            body, X_BG = geometry_body(plant, self.inspector, geometry_id, self._bodies)
-            if body is None:
-                out[i] = np.zeros_like(J_mid)
-                continue
-            by_body.setdefault(int(body.index()), (body, []))[1].append((i, X_BG @ np.asarray(p_GC)))
-        for body, points in by_body.values():
-            p_BC = np.column_stack([p for _, p in points])
-            J = plant.CalcJacobianTranslationalVelocity(sc.plant_context, JacobianWrtVariable.kQDot, body.body_frame(),
-                                                        p_BC, W, W)
-            for k, (i, _) in enumerate(points):
-                out[i] = J[3 * k:3 * k + 3]
-        return out
-
 
 #: Bodies that must clear the box in a lift that is not symmetric (both sides).
 CLEARANCE_BODIES_3D = ("pelvis", "trunk") + tuple(f"{b}_{s}" for b in ("thigh", "shank") for s in SIDES)
@@ -199,7 +192,7 @@ class BoxPoseClearance:
         pairs, names, kinds = _box_and_platform_pairs(sc, CLEARANCE_BODIES_3D, PLATFORM_BODIES_3D)
         self.pairs, self.pair_names, self.kind = pairs, names, tuple(kinds)
         self.nq = plant.num_positions()
-        self._bodies = {}  # geometry id -> (body, X_BG), see geometry_body
+        self._bodies = {}  # geometry id -> (body, X_BG), see witness_jacobians
 
     def lower_bounds(self, clearance_m: float, margin_m: float, last: bool, given: bool = False) -> np.ndarray:
         """Row bounds (m) of :func:`clearance_lower_bounds`."""
@@ -236,25 +229,18 @@ class BoxPoseClearance:
 
     def _point_jacobians(self, witnesses, p_box, R_WBox) -> list:
         """d p_WC / d (q, box) (3, nq + 4) of each witness point C (geometry id, position in
-        the geometry's frame); a body's from one Jacobian per body with all its witness points."""
-        sc, plant = self.scene, self.scene.plant
-        W = plant.world_frame()
-        out = [None] * len(witnesses)
-        by_body = {}
-        for i, (geometry_id, p_GC) in enumerate(witnesses):
+        the geometry's frame): a body's from :func:`witness_jacobians`, the box's from its pose."""
+        sc = self.scene
+        on_bodies = witness_jacobians(sc.plant, sc.plant_context, self.inspector, witnesses, sc.box_geometry,
+                                      self._bodies)
+        out = []
+        for (_, p_GC), J_q in zip(witnesses, on_bodies):
             J = np.zeros((3, self.nq + 4))
-            out[i] = J
-            if geometry_id == sc.box_geometry:
+            if J_q is None:  # the box's witness point moves with its pose
                 p_WC = p_box + R_WBox.matrix() @ np.asarray(p_GC)
                 J[:, self.nq:self.nq + 3] = np.eye(3)
                 J[:, self.nq + 3] = np.cross([0.0, 0.0, 1.0], p_WC - p_box)
-                continue
-            body, X_BG = geometry_body(plant, self.inspector, geometry_id, self._bodies)
-            if body is not None:
-                by_body.setdefault(int(body.index()), (body, []))[1].append((i, X_BG @ np.asarray(p_GC)))
-        for body, points in by_body.values():
-            J = plant.CalcJacobianTranslationalVelocity(sc.plant_context, JacobianWrtVariable.kQDot, body.body_frame(),
-                                                        np.column_stack([p for _, p in points]), W, W)
-            for k, (i, _) in enumerate(points):
-                out[i][:, :self.nq] = J[3 * k:3 * k + 3]
+            else:
+                J[:, :self.nq] = J_q
+            out.append(J)
         return out

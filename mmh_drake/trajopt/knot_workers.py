@@ -178,8 +178,9 @@ class KnotWorkers:
 
 
 def serve_worker() -> None:
-    """A worker's loop (what :class:`KnotWorkers` runs in each subprocess): build the problem from stdin's first message, say ready, then answer lists
-    of (k, z_local) with their computed knots until stdin closes."""
+    """A worker's loop (what :class:`KnotWorkers` runs in each subprocess): build the
+    problem from stdin's first message, say ready, then answer lists of (k, z_local) with
+    their computed knots until stdin closes."""
     # The caller handles Ctrl-C and closes us (a SIGINT sent here directly is ignored too).
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     # The protocol owns stdout: anything printed (a library's log line) goes to stderr.

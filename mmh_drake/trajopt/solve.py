@@ -13,6 +13,7 @@ which also covers the frames between knots.
 from __future__ import annotations
 
 import time
+from contextlib import nullcontext
 from dataclasses import replace
 
 import numpy as np
@@ -112,12 +113,10 @@ def _solve_sagittal(task: Task, options: TrajoptOptions, solver: TrajoptSolver, 
         problem.prog.SetInitialGuess(problem.stance, [initial_stance_m])
     build_s = time.perf_counter() - t0
     engine, settings = _solver(solver, max_iterations, optimality_tolerance)
-    if processes > 1:
-        with KnotWorkers(task, options, warm.motion.body, initial, processes - 1) as problem.workers:
-            result, attempts, solve_s = solve_with_restarts(engine, problem.prog, None, settings, restarts)
-        problem.workers = None
-    else:
+    workers = KnotWorkers(task, options, warm.motion.body, initial, processes - 1) if processes > 1 else nullcontext()
+    with workers as problem.workers:
         result, attempts, solve_s = solve_with_restarts(engine, problem.prog, None, settings, restarts)
+    problem.workers = None
     z = result.GetSolution(problem.Z)
     stance = 0.0 if problem.stance is None else float(result.GetSolution(problem.stance)[0])
     knots = tuple(knot_report(problem, k, z, stance) for k in range(options.knots))

@@ -57,6 +57,27 @@ def test_out_of_reach_the_knee_stays_at_its_least_flexion(worker):
     assert leg.reach_cosine(X_WP.rotation().matrix(), p) > 1.0
 
 
+def test_to_the_straight_knee_the_angles_are_those_that_placed_the_foot(worker):
+    """Left-leg angles with the knee flexed less than the program's least flexion, but not
+    straight: followed to the straight knee, the closed form recovers them (Drake's forward
+    kinematics placed the foot), where the program's leg holds the knee at its least flexion."""
+    plant, ctx = worker.plant, worker.plant_context
+    rng = np.random.default_rng(3)
+    leg0 = ClosedChainLeg.of_plant(plant, ctx, "l")
+    index = [plant.GetJointByName(n).position_start() for n in leg0.joint_names()]
+    for knee in np.radians([0.5, 2.0, 4.0, 4.9]):
+        q = worker.q_standing.copy()
+        q[:6] += rng.normal(0.0, 0.2, 6)
+        q[index] = np.radians(rng.uniform([-30, -40, -40, 0, -45, -14], [115, 28, 40, 0, 18, 34]))
+        q[index[3]] = knee
+        plant.SetPositions(ctx, q)
+        leg = ClosedChainLeg.of_plant(plant, ctx, "l")
+        X_WP = plant.GetFrameByName("pelvis").CalcPoseInWorld(ctx)
+        R, p = X_WP.rotation().matrix(), X_WP.translation()
+        np.testing.assert_allclose(leg.angles(R, p, to_straight_knee=True), q[index], atol=1e-8)
+        assert leg.angles(R, p)[3] == pytest.approx(MIN_KNEE_FLEXION_RAD, abs=1e-12)
+
+
 @pytest.fixture(scope="module")
 def rooted(worker):
     """Both feet rooted; the legs start flexed alike, so the left foot is within reach."""
@@ -111,3 +132,49 @@ def test_closed_leg_rates_and_gradients_are_the_paths_derivatives(rooted):
     fd = np.column_stack([(r.positions(qj0 + eps * e) - r.positions(qj0 - eps * e)) / (2 * eps)
                           for e in np.eye(len(qj0))])
     np.testing.assert_allclose(J, fd, atol=1e-7)
+
+
+def test_followed_to_the_straight_knee_a_motion_keeps_both_feet_and_its_rates(worker):
+    """A stance whose left knee needs 3 degrees, less than the program's least flexion (the
+    right knee at 3 degrees, the legs otherwise straight): followed to the straight knee,
+    both feet stay where they stood (Drake's forward kinematics) and the derived positions'
+    rates are the path's derivatives, as within the least flexion. Held at the least
+    flexion, the left foot leaves its place."""
+    plant, ctx = worker.plant, worker.plant_context
+    r = FootRootedPositions(plant, plant.ToAutoDiffXd(), worker.q_standing, "foot_r", closed_leg="l")
+    q = worker.q_standing.copy()
+    _set(plant, q, ["knee_r_flexion"], [np.radians(3.0)])
+    qj = r.joint_coordinates(q)
+    plant.SetPositions(ctx, worker.q_standing)
+    frames = [plant.GetFrameByName(f"{p}_l") for p in ("heel", "toe", "sole_lateral")]
+    standing = np.array([f.CalcPoseInWorld(ctx).translation() for f in frames])
+
+    def left_foot_error(q_full):
+        plant.SetPositions(ctx, q_full)
+        return np.abs(np.array([f.CalcPoseInWorld(ctx).translation() for f in frames]) - standing).max()
+
+    straight = r.positions(qj, leg_to_straight_knee=True)
+    knee_l = plant.GetJointByName("knee_l_flexion").position_start()
+    assert 0.0 < straight[knee_l] < MIN_KNEE_FLEXION_RAD
+    assert left_foot_error(straight) < 1e-12
+    assert left_foot_error(r.positions(qj)) > 1e-5  # held at 5 degrees: the foot off by the excess
+    rng = np.random.default_rng(4)
+    qd, qdd = rng.normal(0.0, 0.2, len(qj)), rng.normal(0.0, 1.0, len(qj))
+    q0, v, a = r.rates(qj, qd, qdd, leg_to_straight_knee=True)
+    h = 1e-3
+
+    def path(t):
+        return r.positions(qj + qd * t + 0.5 * qdd * t * t, leg_to_straight_knee=True)
+
+    def first(step):
+        return (path(step) - path(-step)) / (2 * step)
+
+    def second(step):
+        return (path(step) - 2 * q0 + path(-step)) / (step * step)
+
+    # Near the straight knee the path's higher derivatives are large (the knee moves 19 times
+    # faster than the hip-ankle distance's cosine at 3 degrees): the references are Richardson
+    # extrapolations of two steps (error of order h^4), and the rates' own central differences
+    # at RATE_STEP_S (0.1 h) are off by about 1e-2 of a single step-h difference's 0.6 %.
+    np.testing.assert_allclose(v, (4.0 * first(h / 2) - first(h)) / 3.0, rtol=2e-4, atol=1e-6)
+    np.testing.assert_allclose(a, (4.0 * second(h / 2) - second(h)) / 3.0, rtol=2e-4, atol=1e-4)

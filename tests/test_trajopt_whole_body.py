@@ -467,10 +467,10 @@ def test_twist_trajopt_carries_the_box_from_start_to_end_pose(solved_twist):
     """The box starts at its start pose and ends at its end pose turned 45 degrees (to the
     acceptance check's 1e-5 m and rad), at rest.
     By a separate plant at every frame: the right foot where it stood (to 1e-9 m: the pelvis
-    is placed by it); at the program's points (even frames) the left heel and toe where they
-    stood (to 1e-9 m: the left leg follows the pelvis in closed form, within reach there),
-    and the grips at the handles of the written box pose, to 1e-5 m; everywhere within the
-    per-frame checks' 1 mm."""
+    is placed by it) and the left heel and toe where they stood (to 1e-9 m: the left leg
+    follows the pelvis in closed form, between the program's points too); at the points
+    (even frames) the grips at the handles of the written box pose, to 1e-5 m, and everywhere
+    within the per-frame checks' 1 mm."""
     task, result, sim = solved_twist
     load = sim.motion.load
     tol = ROW_TOL["box"]  # the acceptance check's, m and rad (SNOPT's own 1e-6 when it certifies)
@@ -498,9 +498,9 @@ def test_twist_trajopt_carries_the_box_from_start_to_end_pose(solved_twist):
         errors.append((feet["r"], feet["l"], grips))
     errors = np.array(errors)
     assert errors[:, 0].max() < 1e-9
-    assert errors[::2, 1].max() < 1e-9  # the left foot at every point (its leg in closed form)
+    assert errors[:, 1].max() < 1e-9  # the left foot at every frame (its leg in closed form)
     assert errors[::2, 2].max() < 1e-5  # the grips at every point
-    assert errors[:, 1:].max() < 1e-3, errors[:, 1:].max(axis=0)
+    assert errors[:, 2].max() < 1e-3
 
 
 @pytest.mark.slow

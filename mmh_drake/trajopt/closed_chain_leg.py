@@ -25,8 +25,12 @@ plant's joint axes). The solution:
 The knee flexed (>= 0) is the branch taken. At a straight knee the leg is singular (the
 pelvis cannot move away from the ankle): the knee's derivative in the hip-ankle distance is
 infinite there. The program therefore keeps ``reach_cosine`` at most cos(minimum flexion)
-as a row; beyond it (the foot out of reach, between iterations) the knee is held at that
-flexion and the foot is off its place by the excess.
+as a row at its points; beyond it (the foot out of reach, between iterations) the knee is
+held at that flexion and the foot is off its place by the excess. The motion the program's
+spline makes between its points is followed to the straight knee instead
+(``to_straight_knee``): the least flexion is the program's margin, not the leg's limit, and
+holding the knee there would put a corner in the motion wherever the spline's reach crosses it
+between two points.
 
 Every function accepts floats or AutoDiffXd; angles in rad, lengths in m.
 """
@@ -132,13 +136,14 @@ class ClosedChainLeg:
         p_WH = p_WP + R_WP.dot(self.p_PHip)
         return self.R_WFoot.T.dot(p_WH - self.p_WAnkle)
 
-    def angles(self, R_WP, p_WP) -> np.ndarray:
+    def angles(self, R_WP, p_WP, to_straight_knee: bool = False) -> np.ndarray:
         """The leg's six joint angles (order :data:`LEG_JOINTS`) that put the foot at its
-        pose with the pelvis at (R_WP (3, 3), p_WP (3,)), W."""
+        pose with the pelvis at (R_WP (3, 3), p_WP (3,)), W. Beyond the least flexion the
+        knee is held there, or with ``to_straight_knee`` only beyond the straight knee."""
         l1, l2, m = self.thigh_m, self.shank_m, self.m
         e = self._hip_from_ankle_F(R_WP, p_WP)
         c = self.reach_cosine(R_WP, p_WP)
-        c_max = self.max_reach_cosine()
+        c_max = 1.0 if to_straight_knee else self.max_reach_cosine()
         if _value(c) > c_max:
             c = c_max + 0.0 * c
         elif _value(c) < -1.0:

@@ -84,8 +84,10 @@ class FootRootedPositions:
         plant.SetPositions(ctx, q)
         return X_WA @ plant.CalcRelativeTransform(ctx, A, P)
 
-    def positions(self, q_joints):
-        """q (nq,) from the joint coordinates q_j."""
+    def positions(self, q_joints, leg_to_straight_knee: bool = False):
+        """q (nq,) from the joint coordinates q_j. Where the foot is beyond the closed leg's
+        least knee flexion, the knee is held there, or with ``leg_to_straight_knee`` only
+        beyond the straight knee (:meth:`ClosedChainLeg.angles`)."""
         q_joints = np.asarray(q_joints)
         ad = q_joints.dtype == object
         X_WP = self.pelvis_pose(q_joints)
@@ -94,15 +96,17 @@ class FootRootedPositions:
         q[:FLOATING_POSITIONS] = np.concatenate([rpy, X_WP.translation()])
         q[self.joint_index] = q_joints
         if self.leg is not None:
-            q[self.leg_index] = self.leg.angles(X_WP.rotation().matrix(), X_WP.translation())
+            q[self.leg_index] = self.leg.angles(X_WP.rotation().matrix(), X_WP.translation(), leg_to_straight_knee)
         return q
 
-    def rates(self, q_joints, qd_joints, qdd_joints):
-        """(q, qdot, qddot) (nq,) each, from the joint coordinates and their rates."""
+    def rates(self, q_joints, qd_joints, qdd_joints, leg_to_straight_knee: bool = False):
+        """(q, qdot, qddot) (nq,) each, from the joint coordinates and their rates
+        (``leg_to_straight_knee`` as in :meth:`positions`)."""
         h = RATE_STEP_S
         d = self.derived_index
-        at = [self.positions(q_joints + s * qd_joints + 0.5 * s * s * qdd_joints)[d] for s in (-h, h)]
-        q = self.positions(q_joints)
+        at = [self.positions(q_joints + s * qd_joints + 0.5 * s * s * qdd_joints, leg_to_straight_knee)[d]
+              for s in (-h, h)]
+        q = self.positions(q_joints, leg_to_straight_knee)
         back, ahead, here = at[0], at[1], q[d]
         # Roll, pitch and yaw wrap at +-pi: difference them on the circle.
         d_ahead, d_back = _unwrap(ahead - here), _unwrap(here - back)

@@ -55,8 +55,9 @@ moved off its place between the points where it is fixed)
   difference those of the handles (2 rows), the shoulder law
   (:func:`mmh_drake.ik.shoulder_law.add_listing_constraints`). Both feet hold by
   construction; between the points the grips' spacing drifts by the interpolation error and
-  the closed leg's ranges are unchecked; the per-frame checks of the resampled motion report
-  it.
+  the closed leg's ranges and least knee flexion are unchecked (the sampled motion follows
+  the leg to its straight knee there); the per-frame checks of the resampled motion report
+  the ranges.
 
 Over the whole motion
 ---------------------

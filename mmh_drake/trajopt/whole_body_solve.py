@@ -135,11 +135,16 @@ def recompute_torques(problem: WholeBodyLiftProblem, x: np.ndarray) -> tuple[np.
 
 def sample_motion(problem: WholeBodyLiftProblem, Z: np.ndarray, frames: int) -> tuple[Motion, np.ndarray]:
     """The spline solution at ``frames`` uniform times: the worker's q (the pelvis placed by
-    the anchor foot) and the pose of the box the hands hold; and qdot (frames, nq)."""
+    the anchor foot, the other leg following it to the straight knee) and the pose of the box
+    the hands hold; and qdot (frames, nq).
+
+    The program holds the closed leg's knee at its least flexion at its points only; between
+    them the spline may ask for a straighter knee, and holding it at the least flexion there
+    would lift the foot and put a corner in the knee's motion (a spike in the accelerations)."""
     task = problem.task
     t = np.linspace(0.0, task.duration_s, frames)
     B0, B1, B2 = problem.basis.matrices(t)
-    states = [problem.rooted.rates(a, b, c) for a, b, c in zip(B0 @ Z, B1 @ Z, B2 @ Z)]
+    states = [problem.rooted.rates(a, b, c, leg_to_straight_knee=True) for a, b, c in zip(B0 @ Z, B1 @ Z, B2 @ Z)]
     q = np.array([s[0] for s in states])
     qd = np.array([s[1] for s in states])
     pose = np.array([problem.box_pose(row) for row in q])

@@ -21,7 +21,7 @@ from mmh_drake.dynamics.contact_cone import FootContact
 from mmh_drake.errors import InputError
 from mmh_drake.trajopt.floating_base import velocities_and_accelerations
 from mmh_drake.trajopt.foot_rooted import FootRootedPositions
-from mmh_drake.trajopt.dense_check import DENSE_CUTOFF_HZ
+from mmh_drake.trajopt.dense_check import DENSE_CUTOFF_HZ, failing_instants
 from mmh_drake.trajopt.held_box import HeldBox
 from mmh_drake.trajopt.problem import TrajoptOptions
 from mmh_drake.trajopt.restarts import solve_with_restarts
@@ -29,8 +29,8 @@ from mmh_drake.trajopt.simulation_result import simulation_result
 from mmh_drake.trajopt.solve import solve_trajopt
 from mmh_drake.trajopt.whole_body import WholeBodyLiftProblem
 from mmh_drake.trajopt import whole_body_solve
-from mmh_drake.trajopt.whole_body_solve import (FALLBACK_KNOTS_ADDED, ROW_TOL, point_report, recompute_torques,
-                                              sample_motion, solve_whole_body, warm_start)
+from mmh_drake.trajopt.whole_body_solve import (FALLBACK_KNOTS_ADDED, ROW_TOL, carry_over, point_report,
+                                              recompute_torques, sample_motion, solve_whole_body, warm_start)
 
 from helpers.contact_checks import realizable_by_corners
 
@@ -134,6 +134,33 @@ def twist_problem():
     warm = simulate_task(task, frames=15, keep_going=True)
     problem = WholeBodyLiftProblem(task, TrajoptOptions(whole_body_knots=6), body=warm.motion.body)
     return problem, warm_start(problem, warm.motion)
+
+
+def test_an_added_point_has_a_points_rows_and_no_share_of_the_cost(twist_problem):
+    """A program with a point added at the time of one of its own points (5): at the warm
+    start carried over from the program without it, the added point's rows are that point's
+    to rounding, its torque cost has weight 0 and the whole cost is the same."""
+    problem, guess = twist_problem
+    c = 5
+    refined = WholeBodyLiftProblem(problem.task, problem.options, body=problem.scene.body,
+                                   extra_points_s=(float(problem.t_points[c]),))
+    x = carry_over(problem, guess, refined)
+    n = len(problem.t_points)
+    assert len(refined.t_points) == n + 1 and refined.point_weights[n] == 0.0
+    np.testing.assert_array_equal(refined.point_weights[:n], problem.point_weights)
+    for kind in ("dynamics", "clearance", f"leg_l", "grips", "ground"):
+        rows = []
+        for name in (f"{kind}_{c}", f"{kind}_{n}"):
+            b = refined.bindings[name]
+            rows.append(b.evaluator().Eval(x[refined.prog.FindDecisionVariableIndices(b.variables())]))
+        np.testing.assert_allclose(rows[1], rows[0], atol=1e-9, err_msg=kind)
+
+    def cost(p, values):
+        return sum(b.evaluator().Eval(values[p.prog.FindDecisionVariableIndices(b.variables())])[0]
+                   for name, b in p.bindings.items() if name.startswith("torque_"))
+    assert cost(refined, x) == pytest.approx(cost(problem, guess), rel=1e-12)
+    with pytest.raises(ValueError):
+        WholeBodyLiftProblem(problem.task, problem.options, body=problem.scene.body, extra_points_s=(0.0,))
 
 
 def test_dynamics_jacobian_equals_full_autodiff(twist_problem):
@@ -521,7 +548,7 @@ def test_a_failed_whole_body_solve_is_solved_again_at_more_knots(solved_twist, m
 
     def solve_at(task, options, frames, restarts, start):
         calls.append((options.whole_body_knots, start))
-        return failed if len(calls) == 1 else replace(solved, options=options, solve_s=60.0)
+        return (failed if len(calls) == 1 else replace(solved, options=options, solve_s=60.0)), None, None
 
     monkeypatch.setattr(whole_body_solve, "warm_start_motion", lambda task, body, posture: object())
     monkeypatch.setattr(whole_body_solve, "_solve_at", solve_at)
@@ -538,8 +565,76 @@ def test_a_failed_whole_body_solve_is_solved_again_at_more_knots(solved_twist, m
     calls.clear()
     assert solve_whole_body(task, TrajoptOptions(whole_body_knots=10), fallback=False) is failed
     calls.clear()
-    monkeypatch.setattr(whole_body_solve, "_solve_at", lambda *a: calls.append(a) or solved)
+    monkeypatch.setattr(whole_body_solve, "_solve_at", lambda *a: calls.append(a) or (solved, None, None))
     assert solve_whole_body(task, TrajoptOptions(whole_body_knots=10)) is solved and len(calls) == 1
+
+
+class _PointsStub:
+    """What the refinement reads of a problem: its task, options, point times and extra points."""
+
+    def __init__(self, task, options, extra=()):
+        self.task, self.options, self.extra_points_s = task, options, tuple(extra)
+        regular = np.linspace(0.0, task.duration_s, 2 * options.whole_body_knots - 1)
+        self.t_points = np.concatenate([regular, self.extra_points_s])
+
+
+@pytest.mark.slow
+@solved_twist_group
+def test_a_solve_that_fails_between_its_points_is_refined_there(solved_twist, monkeypatch):
+    """The refinement's bookkeeping, with the solves stubbed by the suite's solved twist: a
+    solved lift whose dense check fails at two instants is solved again from its own solution
+    with a point at each (one within 1 ms of a point already there adds none); the refined
+    result is returned with the unrefined dense check and both solves' seconds; a refined
+    solve that fails leaves the unrefined result, with the failure said; a lift whose dense
+    check passes, or refinements=0, runs no refinement."""
+    task, solved, _ = solved_twist
+    options = solved.options
+    regular = np.linspace(0.0, task.duration_s, 2 * options.whole_body_knots - 1)
+    failing = replace(solved.dense, min_cop_support_margin_m=-0.05, failing_s=(0.4137, float(regular[5]) + 5e-4))
+    first = replace(solved, dense=failing, solve_s=100.0)
+    assert first.success and not first.dense.passes
+    calls = []
+
+    def solve_at(task, options, frames, restarts, start, extra_points_s=(), previous=None):
+        calls.append((tuple(extra_points_s), previous))
+        if previous is None:
+            return first, _PointsStub(task, options), "x0"
+        return refined_result, _PointsStub(task, options, extra_points_s), "x1"
+
+    monkeypatch.setattr(whole_body_solve, "warm_start_motion", lambda task, body, posture: object())
+    monkeypatch.setattr(whole_body_solve, "_solve_at", solve_at)
+    refined_result = replace(solved, solve_s=30.0)
+    result = solve_whole_body(task, options)
+    assert [extra for extra, _ in calls] == [(), (0.4137,)]
+    assert calls[1][1][1] == "x0"  # from the unrefined solution
+    assert result.refinement.points_s == (0.4137,) and result.refinement.unrefined is failing
+    assert result.total_solve_s == pytest.approx(130.0)
+    summary = result.summary()
+    assert summary["solve_s"] == pytest.approx(130.0) and summary["point_refinement"]["points_s"] == [0.4137]
+    assert "1 point(s) added at t = 0.414 s" in result.describe()
+
+    calls.clear()
+    report = replace(solved.knots[3], violated=(("dynamics[7]", 0.02),))
+    refined_result = replace(solved, knots=solved.knots[:3] + (report,) + solved.knots[4:], solve_s=30.0)
+    kept = solve_whole_body(task, options)
+    assert len(calls) == 2 and kept.success and kept.dense is failing
+    assert kept.refinement.points_s == () and kept.total_solve_s == pytest.approx(130.0)
+    assert "the refined solve failed" in kept.describe()
+
+    calls.clear()
+    assert solve_whole_body(task, options, refinements=0) is first and len(calls) == 1
+    monkeypatch.setattr(whole_body_solve, "_solve_at", lambda *a, **k: calls.append(a) or (solved, None, None))
+    assert solve_whole_body(task, options) is solved
+
+
+def test_failing_instants_are_the_worst_of_each_failing_run():
+    """Runs of samples below the CoP margin or above strength (beyond its tolerance), each
+    reported at its worst sample; a sample without a CoP fails; one at strength does not."""
+    t = np.arange(10) * 0.1
+    cop = np.array([0.02, 0.005, 0.0, 0.02, 0.02, 0.02, 0.02, np.nan, 0.02, 0.02])
+    ratio = np.array([0.5, 0.5, 0.5, 1.0005, 1.1, 1.2, 0.5, 0.5, 0.5, 1.0])
+    assert failing_instants(t, cop, ratio) == tuple(t[[2, 5, 7]])
+    assert failing_instants(t, np.full(10, 0.05), np.full(10, 0.9)) == ()
 
 
 class _StepEngine:

@@ -192,6 +192,16 @@ def joint_strengths(subject: Subject, joints) -> tuple[JointStrength, ...]:
     return tuple(out)
 
 
+def frame_torque_ratios(kinetics_table, strengths) -> np.ndarray:
+    """(frames,) the largest joint moment of each frame of ``kinetics_table`` over its
+    joint's strength in that moment's direction, over the joints of ``strengths``."""
+    out = np.zeros(len(kinetics_table))
+    for s in strengths:
+        col = np.asarray(kinetics_table[f"{s.joint}_moment_Nm"], float)
+        out = np.maximum(out, np.where(col >= 0.0, col / s.positive_Nm, -col / s.negative_Nm))
+    return out
+
+
 def peak_torque_ratios(kinetics_table, strengths) -> dict[str, float]:
     """{joint: the largest joint moment of ``kinetics_table`` (columns ``<joint>_moment_Nm``,
     N m) over the joint's strength in that moment's direction} for ``strengths``

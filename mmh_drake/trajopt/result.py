@@ -117,6 +117,35 @@ class KnotFallback:
                 "solve_s": self.solve_s}
 
 
+@dataclass(frozen=True)
+class PointRefinement:
+    """A whole-body solve accepted at its points whose motion failed the acceptance between
+    them, solved again with program points added at the failing instants
+    (:data:`~mmh_drake.trajopt.whole_body_solve.REFINEMENT_ROUNDS`): ``points_s`` the
+    points (s) the returned motion's program has beyond its knots and midpoints (none when
+    no refined solve was kept), ``solves`` each refined solve's verdict in order,
+    ``unrefined`` the first accepted solve's dense check, ``other_solve_s`` the seconds of
+    the solves not returned (the superseded and the failed ones)."""
+
+    points_s: tuple[float, ...]
+    solves: tuple[str, ...]
+    unrefined: DenseCheck
+    other_solve_s: float
+
+    def describe(self) -> str:
+        before = self.unrefined
+        head = (f"refined ({len(self.solves)} solve(s)) after failing between its points "
+                f"(CoP margin {before.min_cop_support_margin_m:.3f} m, "
+                f"peak torque/strength {before.peak_torque_ratio[before.worst_joint]:.2f})")
+        if not self.points_s:
+            return head + f"; the refined solve failed ({self.solves[-1]}), the unrefined motion kept"
+        return head + f": {len(self.points_s)} point(s) added at t = " + ", ".join(f"{t:.3f}" for t in self.points_s) + " s"
+
+    def summary(self) -> dict:
+        return {"points_s": list(self.points_s), "solution_results": list(self.solves),
+                "unrefined_dense_check": self.unrefined.summary(), "other_solve_s": self.other_solve_s}
+
+
 @dataclass(frozen=True, eq=False)
 class TrajoptResult:
     """A solved (or failed) trajectory optimization of one task.
@@ -174,6 +203,9 @@ class TrajoptResult:
     #: Whole-body problem: the failed solve at the requested knots when this result is the
     #: solve again at more knots; None when the requested knots solved (or were not retried).
     knot_fallback: KnotFallback | None = None
+    #: Whole-body problem: the point refinement of a solve that failed between its points;
+    #: None when it was not needed (or not run).
+    refinement: PointRefinement | None = None
 
     @property
     def knots_used(self) -> int:
@@ -188,8 +220,10 @@ class TrajoptResult:
 
     @property
     def total_solve_s(self) -> float:
-        """Solver time (s) with the failed solve at fewer knots, if there was one."""
-        return self.solve_s + (0.0 if self.knot_fallback is None else self.knot_fallback.solve_s)
+        """Solver time (s) with the failed solve at fewer knots and the refinement's other
+        solves, if there were any."""
+        return (self.solve_s + (0.0 if self.knot_fallback is None else self.knot_fallback.solve_s)
+                + (0.0 if self.refinement is None else self.refinement.other_solve_s))
 
     @property
     def feasible(self) -> bool:
@@ -228,7 +262,8 @@ class TrajoptResult:
 
     def _notes(self) -> str:
         note = "" if self.strength_check is None else f"; {self.strength_check.describe()}"
-        return note + ("" if self.knot_fallback is None else f"; {self.knot_fallback.describe()}")
+        note += "" if self.knot_fallback is None else f"; {self.knot_fallback.describe()}"
+        return note + ("" if self.refinement is None else f"; {self.refinement.describe()}")
 
     def describe(self, worst: int = 3) -> str:
         """One line for the console: solved (or failed) in how long, at how many knots, the
@@ -266,4 +301,5 @@ class TrajoptResult:
                 "torque_recompute_change": self.torque_recompute_change,
                 "strength_check": None if self.strength_check is None else self.strength_check.summary(),
                 "dense_check": None if self.dense is None else self.dense.summary(),
-                "knot_fallback": None if self.knot_fallback is None else self.knot_fallback.summary()}
+                "knot_fallback": None if self.knot_fallback is None else self.knot_fallback.summary(),
+                "point_refinement": None if self.refinement is None else self.refinement.summary()}

@@ -69,7 +69,8 @@ def solve_trajopt(task: Task, options: TrajoptOptions = TrajoptOptions(), solver
     (:class:`~mmh_drake.trajopt.problem.SagittalLiftProblem`); any other lift (a twist, a
     box off the midline) by the whole-body problem
     (:func:`mmh_drake.trajopt.whole_body_solve.solve_whole_body`), which solves a failure
-    again at two more knots (the result's ``knot_fallback``).
+    again at two more knots (the result's ``knot_fallback``) and a solve that fails between
+    its points again with points added there (the result's ``refinement``).
 
     The strength limits are variable bounds, which no violated row can name. So, with
     ``check_strength``, a symmetric lift that fails is solved again from the same warm start

@@ -115,7 +115,8 @@ class WholeBodyLiftProblem:
     :data:`~mmh_drake.body.joints.JOINT_NAMES`), ``rooted`` (q from the joint coordinates,
     :class:`~mmh_drake.trajopt.foot_rooted.FootRootedPositions`)."""
 
-    def __init__(self, task: Task, options: TrajoptOptions = TrajoptOptions(), body=None, initial_columns=None):
+    def __init__(self, task: Task, options: TrajoptOptions = TrajoptOptions(), body=None, initial_columns=None,
+                 extra_points_s=()):
         if task.walks:
             raise InputError("task", f"{task.name} is a {task.kind} task", "trajopt handles lifts (with or without a "
                                                                           "twist) so far")
@@ -132,8 +133,14 @@ class WholeBodyLiftProblem:
         if any(plant.GetJointByName(n).position_start() != v for n, v in zip(JOINT_NAMES, self.joint_v)):
             raise InputError("model", "joint positions and velocities in different order", "the mmh-drake model")
         self.t_knots = np.linspace(0.0, task.duration_s, options.whole_body_knots)
-        # Points: the knots and the midpoints between them (c = 2 k at knot k).
-        self.t_points = np.linspace(0.0, task.duration_s, 2 * options.whole_body_knots - 1)
+        # Points: the knots and the midpoints between them (c = 2 k at knot k), then the extra
+        # points (times inside the motion, s, in the order given) with the same rows and no
+        # share of the cost (point refinement, :mod:`~mmh_drake.trajopt.whole_body_solve`).
+        self.t_regular = np.linspace(0.0, task.duration_s, 2 * options.whole_body_knots - 1)
+        self.extra_points_s = tuple(float(t) for t in np.asarray(extra_points_s, float).reshape(-1))
+        if any(not 0.0 < t < task.duration_s for t in self.extra_points_s):
+            raise ValueError(f"extra points must lie inside (0, {task.duration_s}) s: {self.extra_points_s}")
+        self.t_points = np.concatenate([self.t_regular, self.extra_points_s])
         self.basis = RestSplineBasis(task.duration_s, options.whole_body_control_points)
         nf = self.basis.free
 
@@ -163,8 +170,10 @@ class WholeBodyLiftProblem:
         self.Z = prog.NewContinuousVariables(nf, nj, "z")
         self.bindings = {}
         self.q, self.qd, self.qdd, self.grf, self.tau = ([] for _ in range(5))
-        w = np.full(len(self.t_points), 1.0 / (len(self.t_points) - 1))
-        w[[0, -1]] *= 0.5
+        n_regular = len(self.t_regular)
+        w = np.zeros(len(self.t_points))
+        w[:n_regular] = 1.0 / (n_regular - 1)
+        w[[0, n_regular - 1]] *= 0.5
         self.point_weights = w
         f = options.strength_fraction
         lo_tau = np.array([-f * s.negative_Nm for s in self.strengths]) / self.torque_scale_Nm
@@ -175,7 +184,7 @@ class WholeBodyLiftProblem:
         lo_q, hi_q = plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()
         leg_lo = np.append(lo_q[rooted.leg_index], -1.0)
         leg_hi = np.append(hi_q[rooted.leg_index], rooted.leg.max_reach_cosine())
-        last = len(self.t_points) - 1
+        self.last_point = last = n_regular - 1  # the motion's end (t = T)
         for c, t in enumerate(self.t_points):
             B0, B1, B2 = (b[0] for b in self.basis.matrices(t))
             q = prog.NewContinuousVariables(nj, f"q{c}")

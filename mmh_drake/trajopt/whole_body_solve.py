@@ -24,7 +24,7 @@ from .dense_check import DENSE_FRAMES, dense_check
 from .problem import TrajoptOptions
 from .restarts import solve_with_restarts
 from ..body.strength import peak_torque_ratios
-from .result import KnotFallback, KnotReport, TrajoptResult, TrajoptSolver
+from .result import KnotFallback, KnotReport, PointRefinement, TrajoptResult, TrajoptSolver
 from .warm_start import warm_start_motion
 from .whole_body import WholeBodyLiftProblem
 
@@ -61,6 +61,17 @@ SNOPT_SETTINGS = {"Major optimality tolerance": 1e-4, "Major feasibility toleran
                   "Major iterations limit": 500, "Iterations limit": 200000}
 
 
+#: Rounds of point refinement (:func:`solve_whole_body`): a solve accepted at its points whose
+#: motion fails the acceptance between them (the dense check) is solved again from its
+#: solution with program points added at the failing instants, the worst sample of each
+#: failing run. Refinement adds rows only: the added points have no share of the cost. Two
+#: rounds: a round's new rows can move the motion's worst instant elsewhere once.
+REFINEMENT_ROUNDS = 2
+#: A failing instant this close (s) to a point already in the program adds no point: the
+#: dense check and the program differ there by the differentiation's rounding alone.
+REFINEMENT_MIN_SPACING_S = 1e-3
+
+
 def warm_start(problem: WholeBodyLiftProblem, motion: Motion) -> np.ndarray:
     """The initial guess (all variables of ``problem.prog``) from a per-frame IK motion of
     the same task and body."""
@@ -70,16 +81,48 @@ def warm_start(problem: WholeBodyLiftProblem, motion: Motion) -> np.ndarray:
         Z[0] = problem.initial_q
     guess = np.zeros(prog.num_vars())
     prog.SetDecisionVariableValueInVector(problem.Z, Z, guess)
-    B0, B1, B2 = basis.matrices(problem.t_points)
-    for k in range(len(problem.t_points)):
-        q, qd, qdd = B0[k] @ Z, B1[k] @ Z, B2[k] @ Z
-        prog.SetDecisionVariableValueInVector(problem.q[k], q, guess)
-        prog.SetDecisionVariableValueInVector(problem.qd[k], qd, guess)
-        prog.SetDecisionVariableValueInVector(problem.qdd[k], qdd, guess)
-        grf, tau = problem.static_split(q, qd, qdd)
-        prog.SetDecisionVariableValueInVector(problem.grf[k], grf, guess)
-        prog.SetDecisionVariableValueInVector(problem.tau[k], tau, guess)
+    rows = basis.matrices(problem.t_points)
+    for c in range(len(problem.t_points)):
+        _point_guess(problem, c, [b[c] for b in rows], Z, guess)
     return guess
+
+
+def carry_over(solved: WholeBodyLiftProblem, x: np.ndarray, refined: WholeBodyLiftProblem) -> np.ndarray:
+    """The initial guess of ``refined`` (the same lift with points added after ``solved``'s)
+    from ``solved``'s solution ``x``: the spline and the points ``solved`` has as solved; each
+    added point from the spline, its wrenches and torques as in :func:`warm_start`."""
+    prog = refined.prog
+    guess = np.zeros(prog.num_vars())
+    Z = x[solved.prog.FindDecisionVariableIndices(solved.Z.reshape(-1))].reshape(solved.Z.shape)
+    prog.SetDecisionVariableValueInVector(refined.Z, Z, guess)
+    n = len(solved.t_points)
+    rows = refined.basis.matrices(refined.t_points)
+    for c in range(len(refined.t_points)):
+        if c < n:
+            for mine, theirs in zip((refined.q, refined.qd, refined.qdd, refined.grf, refined.tau),
+                                    (solved.q, solved.qd, solved.qdd, solved.grf, solved.tau)):
+                prog.SetDecisionVariableValueInVector(mine[c], x[solved.prog.FindDecisionVariableIndices(theirs[c])],
+                                                      guess)
+        else:
+            _point_guess(refined, c, [b[c] for b in rows], Z, guess)
+    return guess
+
+
+def _point_guess(problem: WholeBodyLiftProblem, c: int, rows, Z: np.ndarray, guess: np.ndarray) -> None:
+    """Point c's variables in ``guess`` from the spline values ``Z`` and the point's rows
+    (B0, B1, B2) of the basis matrices: its joint coordinates and rates, the least-squares
+    split of the ground wrench they need (:meth:`WholeBodyLiftProblem.static_split`) and the
+    torques with it. (The rows come from one evaluation at all the points: a matrix product
+    of one row rounds otherwise, and SNOPT's path follows the guess's last bits.)"""
+    prog = problem.prog
+    B0, B1, B2 = rows
+    q, qd, qdd = B0 @ Z, B1 @ Z, B2 @ Z
+    prog.SetDecisionVariableValueInVector(problem.q[c], q, guess)
+    prog.SetDecisionVariableValueInVector(problem.qd[c], qd, guess)
+    prog.SetDecisionVariableValueInVector(problem.qdd[c], qdd, guess)
+    grf, tau = problem.static_split(q, qd, qdd)
+    prog.SetDecisionVariableValueInVector(problem.grf[c], grf, guess)
+    prog.SetDecisionVariableValueInVector(problem.tau[c], tau, guess)
 
 
 def solve(problem: WholeBodyLiftProblem, guess: np.ndarray, restarts: int = WHOLE_BODY_RESTARTS):
@@ -154,7 +197,7 @@ def sample_motion(problem: WholeBodyLiftProblem, Z: np.ndarray, frames: int) -> 
 
 def solve_whole_body(task: Task, options: TrajoptOptions = TrajoptOptions(), frames: int | None = None,
                      restarts: int = WHOLE_BODY_RESTARTS, body=None, initial_posture: dict | None = None,
-                     fallback: bool = True) -> TrajoptResult:
+                     fallback: bool = True, refinements: int = REFINEMENT_ROUNDS) -> TrajoptResult:
     """Trajectory optimization of lift ``task`` (a twist included) by
     :class:`~mmh_drake.trajopt.whole_body.WholeBodyLiftProblem`, warm started from the
     per-frame IK; the motion is sampled at ``frames`` (default the task's).
@@ -163,24 +206,60 @@ def solve_whole_body(task: Task, options: TrajoptOptions = TrajoptOptions(), fra
 
     With ``fallback``, a solve that fails at ``options.whole_body_knots`` is solved again at
     :data:`FALLBACK_KNOTS_ADDED` more knots from the same warm start; the result is then
-    that solve's, with the failed one in its ``knot_fallback``."""
+    that solve's, with the failed one in its ``knot_fallback``. A solved lift whose motion
+    fails the acceptance between its points is refined up to ``refinements`` times
+    (:data:`REFINEMENT_ROUNDS`; the result's ``refinement``)."""
     if options.free_stance:
         raise InputError("--free-stance", f"given for {task.name}", "a free stance for symmetric lifts only")
     warm = warm_start_motion(task, body, initial_posture)
-    result = _solve_at(task, options, frames, restarts, warm)
-    if result.success or not fallback:
+    result, problem, x = _solve_at(task, options, frames, restarts, warm)
+    if not result.success and fallback:
+        finer = replace(options, whole_body_knots=options.whole_body_knots + FALLBACK_KNOTS_ADDED)
+        failed = result
+        result, problem, x = _solve_at(task, finer, frames, restarts, warm)
+        result = replace(result, knot_fallback=KnotFallback.of(failed))
+    return _refine(result, problem, x, frames, restarts, warm, refinements)
+
+
+def _refine(result: TrajoptResult, problem: WholeBodyLiftProblem, x: np.ndarray, frames: int | None, restarts: int,
+            start, rounds: int) -> TrajoptResult:
+    """``result`` refined (:data:`REFINEMENT_ROUNDS`): while it is solved and its dense check
+    fails, solved again from its solution ``x`` with a point added at each failing instant.
+    A refined solve that is not solved ends the rounds, and the last solved result is kept."""
+    if rounds <= 0 or not result.success or result.dense.passes:
         return result
-    finer = replace(options, whole_body_knots=options.whole_body_knots + FALLBACK_KNOTS_ADDED)
-    return replace(_solve_at(task, finer, frames, restarts, warm), knot_fallback=KnotFallback.of(result))
+    unrefined, fallback, solves, other_s = result.dense, result.knot_fallback, [], 0.0
+    for _ in range(rounds):
+        new = tuple(t for t in result.dense.failing_s
+                    if np.min(np.abs(problem.t_points - t)) > REFINEMENT_MIN_SPACING_S)
+        if not new:
+            break
+        refined = _solve_at(problem.task, problem.options, frames, restarts, start,
+                            extra_points_s=problem.extra_points_s + new, previous=(problem, x))
+        solves.append(refined[0].status.describe())
+        if not refined[0].success:
+            other_s += refined[0].solve_s
+            break
+        other_s += result.solve_s
+        result, problem, x = refined
+        if result.dense.passes:
+            break
+    return replace(result, knot_fallback=fallback,
+                   refinement=PointRefinement(problem.extra_points_s, tuple(solves), unrefined, other_s))
 
 
-def _solve_at(task: Task, options: TrajoptOptions, frames: int | None, restarts: int, start) -> TrajoptResult:
+def _solve_at(task: Task, options: TrajoptOptions, frames: int | None, restarts: int, start,
+              extra_points_s: tuple[float, ...] = (), previous=None):
     """:func:`solve_whole_body` at ``options.whole_body_knots`` from ``start`` (what
-    :func:`~mmh_drake.trajopt.warm_start.warm_start_motion` returns)."""
+    :func:`~mmh_drake.trajopt.warm_start.warm_start_motion` returns), or, given
+    ``previous`` (a problem and its solution), from that solution with the points
+    ``extra_points_s`` (s) added; returns (TrajoptResult, the problem, its solution with the
+    torques recomputed)."""
     warm, warm_s, initial = start
     t0 = time.perf_counter()
-    problem = WholeBodyLiftProblem(task, options, body=warm.motion.body, initial_columns=initial)
-    guess = warm_start(problem, warm.motion)
+    problem = WholeBodyLiftProblem(task, options, body=warm.motion.body, initial_columns=initial,
+                                   extra_points_s=extra_points_s)
+    guess = warm_start(problem, warm.motion) if previous is None else carry_over(*previous, problem)
     build_s = time.perf_counter() - t0
     result, attempts, solve_s = solve(problem, guess, restarts)
     x, torque_change = recompute_torques(problem, result.GetSolution())
@@ -199,7 +278,7 @@ def _solve_at(task: Task, options: TrajoptOptions, frames: int | None, restarts:
     return TrajoptResult(task, options, TrajoptSolver.SNOPT, motion, SolverStatus.of(result), reports, costs,
                          solve_s, build_s, warm_s, problem.evaluations, Z,
                          float(np.nanmin(kin.table["cop_support_margin_m"])), peak, warm, attempts, None, 0.0,
-                         v_columns, "whole-body", kin, torque_recompute_change=torque_change, dense=dense)
+                         v_columns, "whole-body", kin, torque_recompute_change=torque_change, dense=dense), problem, x
 
 
 def _handle_radius_m(task) -> float:
@@ -238,13 +317,13 @@ def _row_name(problem: WholeBodyLiftProblem, binding: str, row: int) -> str:
 
 
 def point_report(problem: WholeBodyLiftProblem, c: int, x: np.ndarray) -> KnotReport:
-    """Every constraint of dynamics point c (a knot when c is even) at the solution ``x``
+    """Every constraint of dynamics point c (a knot when c is even, an added point from
+    ``len(problem.t_regular)`` on) at the solution ``x``
     (all variables) against its bounds, by evaluating the bindings again."""
     prog = problem.prog
     violated = []
     suffix = f"_{c}"
-    last = len(problem.t_points) - 1
-    own = {"box_start": c == 0, "box_end": c == last}  # the whole motion's end rows, at its end points
+    own = {"box_start": c == 0, "box_end": c == problem.last_point}  # the whole motion's end rows, at its end points
     for name, binding in problem.bindings.items():
         if not (name.endswith(suffix) or own.get(name, False)) or name.startswith(("torque_", "strength_")):
             continue

@@ -95,6 +95,9 @@ def sweep_row(name: str, subject: int, knots: int, solver: TrajoptSolver, free_s
             "dense_min_cop_support_margin_m": r.dense.min_cop_support_margin_m,
             "dense_max_torque_ratio": max(r.dense.peak_torque_ratio.values()), "dense_max_torque_joint": r.dense.worst_joint,
             "strength_check": None if r.strength_check is None else r.strength_check.describe(),
+            "attempts": r.attempts, "dense_passes": r.dense.passes,
+            "knot_fallback": None if r.knot_fallback is None else r.knot_fallback.describe(),
+            "refinement": None if r.refinement is None else r.refinement.describe(),
             **kinetics_figures(r.motion)}
 
 
@@ -127,7 +130,8 @@ def main(argv=None) -> int:
                       f"{r['dense_min_cop_support_margin_m']:9.3f} {r['dense_max_torque_ratio']:9.2f} {r['frames_failed']:6d} "
                       f"{r['l5s1_moment_peak_Nm']:8.1f} {r['l5s1_compression_peak_N']:7.0f} {r['stance_offset_m']:+8.3f} "
                       f"{r['total_s']:6.1f}  {r['verdict']}"
-                      + ("" if r["success"] else f" {r['violated']} {r['strength_check'] or ''}"), flush=True)
+                      + ("" if r["success"] else f" {r['violated']} {r['strength_check'] or ''}")
+                      + ("" if r["refinement"] is None else f"; {r['refinement']}"), flush=True)
         certified = sum(r["success"] and "INFO" not in r["verdict"] for r in rows)
         print(f"solved {sum(r['success'] for r in rows)}/{len(rows)} ({certified} certified optimal by the solver, "
               "the others accepted feasible by the independent check)")

@@ -32,6 +32,10 @@ from test_carry import check_contact_schedule_kinetics, check_walk, phase_juncti
 #: The issue's acceptance: the needed centre of pressure at least this far inside the feet (m).
 COP_MARGIN_M = 0.01
 
+#: The tests of each solved walk share one xdist worker, so each walk is solved once.
+step_group = pytest.mark.xdist_group("solved_step")
+carry_group = pytest.mark.xdist_group("solved_carry")
+
 
 @pytest.fixture(scope="module")
 def step():
@@ -170,6 +174,7 @@ def test_a_rolling_foot_stands_on_the_strip_at_its_pivot():
     assert min(widths) < 0.1 < max(widths)
 
 
+@step_group
 def test_step_walks_with_dynamic_balance(step):
     """Every frame solved, the feet fixed while in contact, and the centre of pressure the
     motion needs, by the inverse dynamics of the whole body, inside the feet in contact at
@@ -196,12 +201,14 @@ def test_step_walks_with_dynamic_balance(step):
     assert rate[walk[0] - 1:walk[-1] + 1].max() <= 10.0
 
 
+@step_group
 def test_step_kinetics_single_support_and_momentum(step):
     """Single support: the whole ground reaction on the stance foot; residual zero; ground and
     load forces balance the rate of change of momentum from Drake's CoM Jacobian."""
     check_contact_schedule_kinetics(step.motion, min_single_support_frames=5)
 
 
+@step_group
 def test_step_phases_join_without_jumps(step):
     """Lift, walk and set-down join at rest. The set-down starts from the sagittal part of
     the posture the walk ends with (both sides alike), so the join may step by the walk's
@@ -213,6 +220,7 @@ def test_step_phases_join_without_jumps(step):
     assert step.phase_join_jump_rad < math.radians(1.0)
 
 
+@carry_group
 def test_carry_walks_with_dynamic_balance(carry):
     """The 3 m carry: every frame solved, the stance feet fixed, the needed centre of pressure
     inside the feet in contact at every frame by the whole-body inverse dynamics, one foot
@@ -229,6 +237,7 @@ def test_carry_walks_with_dynamic_balance(carry):
     assert np.all(steps <= inside + math.radians(1.0)) and speed < 1.0
 
 
+@carry_group
 @pytest.mark.xfail(strict=True, reason="the carry's walk needs about 2 times the knee's strength (README)")
 def test_carry_walk_is_within_strength(carry):
     """Known limitation: the per-frame IK follows the balanced CoM path frame by frame and
